@@ -1,0 +1,34 @@
+"""ament_python package robian_msgs_py; see package.xml."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "robian_msgs_py"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    # YAML, MJCF templates and other data live inside the Python package so that
+    # importlib.resources finds them from a source tree too; share/ gets a copy
+    # as ROS tools expect (ros2 pkg prefix, launch files, parameter files).
+    package_data={package_name: ["config/*.yaml", "data/*"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob(package_name + "/config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Robian maintainers",
+    maintainer_email="maintainers@robian.example.org",
+    description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            # executables: "<name> = <module>:main"
+        ],
+    },
+)

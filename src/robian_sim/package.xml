@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>robian_sim</name>
+  <version>0.1.0</version>
+  <description>MuJoCo models of the Robian II biped and the 25-DOF Hanavan/de Leva manikin, human gait reference, and the simulator node.</description>
+  <maintainer email="maintainers@robian.example.org">Robian maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>robian_msgs_py</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

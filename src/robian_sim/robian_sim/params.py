@@ -1,0 +1,158 @@
+"""Loading and validating the Robian parameter file (config/robian_ii.yaml).
+
+One loader for every package: the models (robian_sim) and the GSE
+(robian_gse) read the same file, so the mechanism that is simulated and the
+one whose equations are integrated can never disagree.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from robian_sim.anthropometry import upper_part_mass
+
+#: Table I of the paper: m1 + m2 as printed [kg], for the deviation report.
+TABLE_I_M12 = 9.77
+
+
+class ParameterError(ValueError):
+    """A parameter file with a missing, unknown or non-physical value."""
+
+
+def default_params_path() -> Path:
+    """Path of the parameter file shipped with robian_sim."""
+    return Path(str(resources.files("robian_sim") / "config" / "robian_ii.yaml"))
+
+
+def load_params(path: str | Path | None = None) -> dict[str, Any]:
+    """Read a parameter file (default: the shipped one) and validate it.
+
+    path: YAML file; None for the default. Raises ParameterError naming the key.
+    """
+    p = Path(path) if path is not None else default_params_path()
+    if not p.is_file():
+        raise ParameterError(f"parameter file {str(p)!r} does not exist")
+    with open(p) as f:
+        data = yaml.safe_load(f)
+    if not isinstance(data, dict):
+        raise ParameterError(f"parameter file {str(p)!r} is not a YAML mapping")
+    validate(data, source=str(p))
+    return data
+
+
+def _require(section: dict, key: str, where: str, lo: float, hi: float) -> float:
+    if key not in section:
+        raise ParameterError(f"{where}.{key} is missing")
+    v = section[key]
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        raise ParameterError(f"{where}.{key} must be a number, got {v!r}")
+    if not lo <= float(v) <= hi:
+        raise ParameterError(f"{where}.{key} = {v} is outside the allowed range [{lo}, {hi}]")
+    return float(v)
+
+
+#: section -> key -> allowed range. Other modules extend this table for their
+#: own sections (contact, feet, joint control, actuators).
+SCHEMA: dict[str, dict[str, tuple[float, float]]] = {
+    "body": {"mass": (5.0, 200.0), "height": (0.5, 2.5)},
+    "rppp": {
+        "a": (0.0, 1.0),
+        "m3": (1e-3, 50.0),
+        "m4": (1e-3, 50.0),
+        "m5": (1e-3, 50.0),
+        "Iy": (1e-6, 10.0),
+        "stroke_x": (1e-3, 0.5),
+        "stroke_z": (1e-3, 0.5),
+        "stroke_y": (1e-3, 0.5),
+    },
+}
+
+
+def validate(data: dict[str, Any], source: str = "parameters") -> None:
+    """Check every section of SCHEMA: keys present, none unknown, values in range."""
+    for section, keys in SCHEMA.items():
+        if section not in data:
+            raise ParameterError(f"{source}: section {section!r} is missing")
+        sec = data[section]
+        if not isinstance(sec, dict):
+            raise ParameterError(f"{source}: section {section!r} must be a mapping")
+        unknown = set(sec) - set(keys)
+        if unknown:
+            raise ParameterError(
+                f"{source}: unknown key(s) {sorted(unknown)} in {section!r}; "
+                f"allowed: {sorted(keys)}"
+            )
+        for key, (lo, hi) in keys.items():
+            _require(sec, key, section, lo, hi)
+
+
+@dataclass(frozen=True)
+class RpppParams:
+    """The RPPP mechanism (paper III.C, Table I), SI units.
+
+    m12 is m1 + m2 (the rotating platform and its base), taken so that
+    m12 + m3 + m4 + m5 equals the realistic upper part's mass.
+    """
+
+    a: float
+    m12: float
+    m3: float
+    m4: float
+    m5: float
+    Iy: float
+    stroke_x: float
+    stroke_z: float
+    stroke_y: float
+
+    @property
+    def total_mass(self) -> float:
+        """m1 + m2 + m3 + m4 + m5 [kg]."""
+        return self.m12 + self.m3 + self.m4 + self.m5
+
+    @property
+    def m12_deviation_from_table_i(self) -> float:
+        """m1 + m2 here minus Table I's 9.77 kg [kg]."""
+        return self.m12 - TABLE_I_M12
+
+
+def rppp_params(data: dict[str, Any] | None = None, body_mass: float | None = None) -> RpppParams:
+    """RpppParams from a loaded parameter file, m1 + m2 as the upper-part remainder.
+
+    data: from load_params (default file if None); body_mass [kg] overrides body.mass.
+    """
+    data = load_params() if data is None else data
+    r = data["rppp"]
+    mass = float(data["body"]["mass"] if body_mass is None else body_mass)
+    upper = upper_part_mass(mass)
+    m12 = upper - (r["m3"] + r["m4"] + r["m5"])
+    if m12 <= 0:
+        raise ParameterError(
+            f"the moving masses m3+m4+m5 = {r['m3'] + r['m4'] + r['m5']:.3f} kg exceed the "
+            f"upper part's mass {upper:.3f} kg for a {mass} kg body; m1+m2 must be > 0"
+        )
+    return RpppParams(
+        a=float(r["a"]),
+        m12=m12,
+        m3=float(r["m3"]),
+        m4=float(r["m4"]),
+        m5=float(r["m5"]),
+        Iy=float(r["Iy"]),
+        stroke_x=float(r["stroke_x"]),
+        stroke_z=float(r["stroke_z"]),
+        stroke_y=float(r["stroke_y"]),
+    )
+
+
+def with_overrides(data: dict[str, Any], **sections: dict[str, Any]) -> dict[str, Any]:
+    """A validated deep copy of data with some keys replaced, e.g. body={"mass": 30}."""
+    out = copy.deepcopy(data)
+    for name, values in sections.items():
+        out.setdefault(name, {}).update(values)
+    validate(out)
+    return out
