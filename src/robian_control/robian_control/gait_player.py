@@ -1,0 +1,87 @@
+"""gait_player: publishes the joint targets of the gait laws tick by tick.
+
+A pure reaction to /joint_states: each state message of tick k is answered by
+the targets of tick k, stamped with the same time, so the simulator's lockstep
+can match them (DESIGN section 3). Exits when /robian/run_state says done or
+aborted.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.node import Node
+
+from robian_control.player import PATTERNS, GaitPlayer
+from robian_msgs_py import contract
+from robian_msgs_py import convert as cv
+
+
+class GaitPlayerNode(Node):
+    """Answers each /joint_states with the gait laws' targets at its stamp."""
+
+    def __init__(self, **kwargs):
+        super().__init__("gait_player", **kwargs)
+        self.declare_parameter("model", "robian16")
+        self.declare_parameter("pattern", "retargeted")
+        self.declare_parameter("gait_source", "normative")
+        model = self.get_parameter("model").value
+        pattern = self.get_parameter("pattern").value
+        if pattern not in PATTERNS:
+            raise ValueError(f"parameter 'pattern' = {pattern!r}; allowed: {', '.join(PATTERNS)}")
+        self.player = GaitPlayer(model, pattern, self.get_parameter("gait_source").value)
+        self.pubs = {
+            t.name: self.create_publisher(t.msg_class, t.name, t.qos.to_rclpy())
+            for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND)
+        }
+        self.create_subscription(
+            contract.JOINT_STATES.msg_class,
+            contract.JOINT_STATES.name,
+            self._on_state,
+            contract.JOINT_STATES.qos.to_rclpy(),
+        )
+        self.create_subscription(
+            contract.RUN_STATE.msg_class,
+            contract.RUN_STATE.name,
+            self._on_run_state,
+            contract.RUN_STATE.qos.to_rclpy(),
+        )
+        self.finished = False
+        self.get_logger().info(
+            f"{model}, pattern {pattern}, {self.player.duration:.2f} s schedule"
+        )
+
+    def _on_state(self, msg) -> None:
+        stamp = cv.time_to_ns(msg.header.stamp)
+        for topic, tg in self.player.targets(stamp * 1e-9).items():
+            self.pubs[topic].publish(cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd))
+
+    def _on_run_state(self, msg) -> None:
+        if msg.data in contract.RUN_STATE_FINAL:
+            self.finished = True
+
+
+def main(args: list[str] | None = None) -> int:
+    """Start gait_player; spin until the run is done or Ctrl-C."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = GaitPlayerNode()
+        while rclpy.ok() and not node.finished:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except KeyboardInterrupt:
+        pass
+    except (ValueError, KeyError) as exc:
+        print(f"gait_player: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

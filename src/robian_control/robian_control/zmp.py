@@ -1,0 +1,195 @@
+"""ZMP estimation, the first-order low-pass filter and the moving-mass law (no ROS).
+
+The paper (section IV) computes the ZMP from the foot contact forces, filters
+it with a first-order low-pass filter against numerical fluctuations, and
+commands the accelerations of the forward and lateral moving masses so that the
+centre of mass goes over the ZMP. DESIGN 7 and 7.1 explain why the law here
+tracks the *walking pattern's reference ZMP* instead of chasing the measured
+one: a mass acceleration shifts the measured ZMP at once (its reaction is part
+of the contact force), so "CoM over the measured ZMP" saturates the strokes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Below this total normal force [N] the robot is in the air: no ZMP.
+MIN_NORMAL_FORCE_N = 5.0
+
+
+@dataclass(frozen=True)
+class FootWrench:
+    """Ground-on-foot wrench of one foot.
+
+    position: the wrench's reference point (sole site) in the world [m];
+    rotation: the sole frame's orientation in the world (3 x 3);
+    wrench: [Fx Fy Fz Mx My Mz] in the sole frame about `position` [N, N m].
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    wrench: np.ndarray
+
+
+def zmp_from_feet(
+    feet: Mapping[str, FootWrench], z: float = 0.0, min_normal_force: float = MIN_NORMAL_FORCE_N
+) -> tuple[np.ndarray | None, float]:
+    """The ZMP on the plane of height z [m] from per-foot contact wrenches.
+
+    With per-foot wrenches p_i, f_i, tau_i in the world frame (hrpsys-base,
+    rtc/Stabilizer calcZMP; Kajita et al., "Introduction to Humanoid Robotics",
+    eq. 3.26-3.27):
+
+        p_x = sum(f_iz p_ix - (p_iz - z) f_ix - tau_iy) / sum f_iz
+        p_y = sum(f_iz p_iy - (p_iz - z) f_iy + tau_ix) / sum f_iz
+
+    Correct in single and double support; a foot in the air contributes zero.
+    Returns (ZMP [x y z] or None when the total normal force is below
+    min_normal_force [N], the total normal force [N]).
+    """
+    num_x = num_y = fz_total = 0.0
+    for fw in feet.values():
+        r = np.asarray(fw.rotation, dtype=float).reshape(3, 3)
+        w = np.asarray(fw.wrench, dtype=float)
+        f = r @ w[:3]
+        tau = r @ w[3:]
+        p = np.asarray(fw.position, dtype=float)
+        num_x += f[2] * p[0] - (p[2] - z) * f[0] - tau[1]
+        num_y += f[2] * p[1] - (p[2] - z) * f[1] + tau[0]
+        fz_total += f[2]
+    if fz_total < min_normal_force:
+        return None, fz_total
+    return np.array([num_x / fz_total, num_y / fz_total, z]), fz_total
+
+
+class LowPass:
+    """First-order low-pass filter y' = (x - y) * 2 pi fc, discretised exactly.
+
+    cutoff_hz: cut-off frequency fc [Hz] (> 0); dt: sample period [s].
+    The first sample initialises the state, so the filter starts without a jump.
+    """
+
+    def __init__(self, cutoff_hz: float, dt: float):
+        if not cutoff_hz > 0:
+            raise ValueError(f"cut-off frequency must be > 0 Hz, got {cutoff_hz}")
+        if not dt > 0:
+            raise ValueError(f"sample period must be > 0 s, got {dt}")
+        self.alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+        self.y: np.ndarray | None = None
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Filter one sample; returns the filtered value."""
+        x = np.asarray(x, dtype=float)
+        if self.y is None:
+            self.y = x.copy()
+        else:
+            self.y = self.y + self.alpha * (x - self.y)
+        return self.y.copy()
+
+
+@dataclass
+class MassLawGains:
+    """Gains of the moving-mass ZMP-tracking law (DESIGN 7.1).
+
+    a = k_zmp (zmp_filtered - zmp_ref) - k_p p - k_v v per horizontal axis,
+    where p, v are the correction's displacement [m] and velocity [m/s]. The
+    prototype walked with 100, 60, 15 and fell with k_zmp 50 or 200, or with
+    weaker centring: a narrow window.
+    """
+
+    k_zmp: float = 100.0  # [1/s^2]
+    k_p: float = 60.0  # [1/s^2]
+    k_v: float = 15.0  # [1/s]
+    max_accel: float = 20.0  # [m/s^2], a bound, not a tuning knob
+
+
+class MovingMassCorrection:
+    """Integrates the world-frame (x, y) correction of the two horizontal masses.
+
+    dt: control period [s]. The state is the correction on top of the GSE laws,
+    in world-aligned horizontal axes; `slider_offsets` rotates it by q1 into
+    the slider axes.
+    """
+
+    def __init__(self, dt: float, gains: MassLawGains | None = None):
+        self.dt = float(dt)
+        self.gains = gains or MassLawGains()
+        self.p = np.zeros(2)
+        self.v = np.zeros(2)
+        self.a = np.zeros(2)
+
+    def update(self, zmp_error: np.ndarray | None) -> np.ndarray:
+        """One control tick; zmp_error = zmp_filtered - zmp_ref [m] (x, y) or None in the air.
+
+        Returns the commanded acceleration [m/s^2] (x, y).
+        """
+        g = self.gains
+        e = np.zeros(2) if zmp_error is None else np.asarray(zmp_error, dtype=float)[:2]
+        a = g.k_zmp * e - g.k_p * self.p - g.k_v * self.v
+        a = np.clip(a, -g.max_accel, g.max_accel)
+        # semi-implicit Euler: velocity first, so the centring stays stable
+        self.v = self.v + a * self.dt
+        self.p = self.p + self.v * self.dt
+        self.a = a
+        return a
+
+    def reset(self) -> None:
+        """Zero correction (used on a safe stop)."""
+        self.p[:] = 0.0
+        self.v[:] = 0.0
+        self.a[:] = 0.0
+
+
+def slider_offsets(world_xy: np.ndarray, q1: float, base_yaw: float = 0.0) -> np.ndarray:
+    """A horizontal world-frame vector expressed in the RPPP slider axes.
+
+    The sliders turn with the platform by q1 [rad] on a base of yaw base_yaw
+    [rad]; returns (along rppp_slide_x, along rppp_slide_y).
+    """
+    c = math.cos(q1 + base_yaw)
+    s = math.sin(q1 + base_yaw)
+    x, y = float(world_xy[0]), float(world_xy[1])
+    return np.array([c * x + s * y, -s * x + c * y])
+
+
+def support_margin(point_xy: np.ndarray, polygon_xy: np.ndarray) -> float:
+    """Signed distance [m] from a point to the boundary of a convex polygon.
+
+    Positive inside. polygon_xy: N x 2 vertices in counter-clockwise order.
+    """
+    p = np.asarray(point_xy, dtype=float)[:2]
+    poly = np.asarray(polygon_xy, dtype=float)
+    best = math.inf
+    n = len(poly)
+    for i in range(n):
+        a, b = poly[i], poly[(i + 1) % n]
+        edge = b - a
+        normal = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)  # outward for CCW
+        best = min(best, -float(np.dot(p - a, normal)))
+    return best
+
+
+def convex_hull(points_xy: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points_xy)[:, :2]})
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])

@@ -1,0 +1,437 @@
+"""The MuJoCo simulation core behind sim_node: plain Python, no ROS.
+
+One control tick = `substeps` physics steps in a single `mj_step(m, d, nstep)`
+call, so that the joint PD (MuJoCo position actuators, see `pd_ctrl`) and the
+contact model run in C. Python touches the simulation once per tick: it writes
+the actuator set-points, steps, and reads what a robot's sensors would report
+(`Observation`).
+
+Besides the walking model, the core owns the *embedded* realistic upper body
+(paper III.A): the 13-DOF upper part welded at the down-torso centre of mass
+and animated with the upper-body joint laws. Its wrench at the embedding point
+is computed by MuJoCo's inverse dynamics (`mj_inverse`, which also evaluates
+the force/torque sensors at the embedding site) from the laws' (q, q', q'').
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from robian_msgs_py import contract
+
+#: Foot bodies whose subtree (foot + toe) carries the sole's contact points.
+FOOT_BODIES = {"left": "left_foot", "right": "right_foot"}
+#: A pelvis tilt beyond this counts as a fall [rad] (DESIGN 7: 30 degrees).
+FALL_TILT_RAD = math.radians(30.0)
+#: A pelvis lower than this fraction of its standing height counts as a fall.
+FALL_HEIGHT_FRACTION = 0.8
+
+
+class SimulationError(RuntimeError):
+    """The simulation diverged (NaN state, MuJoCo warnings) or was misconfigured."""
+
+
+def substeps_per_tick(dt: float, control_rate: float) -> int:
+    """Physics steps per control tick; must be a whole number.
+
+    dt: physics timestep [s]; control_rate: control ticks per second [Hz].
+    """
+    if not dt > 0:
+        raise ValueError(f"physics timestep must be > 0 s, got {dt}")
+    if not control_rate > 0:
+        raise ValueError(f"control rate must be > 0 Hz, got {control_rate}")
+    n = 1.0 / (control_rate * dt)
+    k = round(n)
+    if k < 1 or abs(n - k) > 1e-9 * max(1.0, n):
+        raise ValueError(
+            f"1 / (control_rate * dt) = {n:.6g} physics sub-steps per tick is not a whole "
+            f"number (control_rate {control_rate} Hz, dt {dt} s); choose rates that divide"
+        )
+    return int(k)
+
+
+def pd_ctrl(q_d: np.ndarray, qd_d: np.ndarray, kp: np.ndarray, kv: np.ndarray) -> np.ndarray:
+    """Position-actuator set-points that realise tau = Kp (q_d - q) + Kv (qd_d - qd).
+
+    A MuJoCo position actuator applies kp (ctrl - q) - kv qd; with
+    ctrl = q_d + (kv / kp) qd_d this is exactly the paper's PD law (section II)
+    with the velocity feed-forward, computed in C at every physics step.
+    q_d [rad|m], qd_d [rad/s|m/s], kp [N m/rad|N/m], kv [N m s/rad|N s/m].
+    """
+    return np.asarray(q_d, dtype=float) + np.asarray(kv, dtype=float) / np.asarray(
+        kp, dtype=float
+    ) * np.asarray(qd_d, dtype=float)
+
+
+@dataclass
+class Observation:
+    """What the robot reports at one control tick (SI units, REP-103 axes)."""
+
+    time_ns: int
+    joint_names: tuple[str, ...]
+    q: np.ndarray
+    qd: np.ndarray
+    effort: np.ndarray
+    imu_quat_wxyz: np.ndarray
+    imu_gyro: np.ndarray
+    imu_accel: np.ndarray
+    foot_wrench: dict[str, np.ndarray]  # ground on foot, foot frame, about the sole site
+    foot_normal_force: dict[str, float]
+    foot_loaded_points: dict[str, int]
+    base_pos: np.ndarray  # ground truth, for evaluation only (/odom)
+    base_quat_wxyz: np.ndarray
+    base_linvel: np.ndarray  # world frame
+    base_angvel: np.ndarray  # body frame
+    in_walk_wrench: np.ndarray | None = None  # human25: down-torso on upper part
+    extras: dict[str, float] = field(default_factory=dict)
+
+
+def _joint_indices(m: mujoco.MjModel, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    qadr, dadr = [], []
+    for n in names:
+        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)
+        if jid < 0:
+            raise SimulationError(f"joint {n!r} is not in the model")
+        qadr.append(m.jnt_qposadr[jid])
+        dadr.append(m.jnt_dofadr[jid])
+    return np.array(qadr, dtype=int), np.array(dadr, dtype=int)
+
+
+def _actuator_indices(m: mujoco.MjModel, names: Sequence[str]) -> np.ndarray:
+    ids = []
+    for n in names:
+        aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n)
+        if aid < 0:
+            raise SimulationError(f"no actuator named {n!r} (actuators are named as joints)")
+        ids.append(aid)
+    return np.array(ids, dtype=int)
+
+
+def _subtree_bodies(m: mujoco.MjModel, root: int) -> set[int]:
+    out = {root}
+    for b in range(m.nbody):
+        p = b
+        while p > 0:
+            if p == root:
+                out.add(b)
+                break
+            p = m.body_parentid[p]
+    return out
+
+
+class EmbeddedUpperBody:
+    """The realistic upper part welded at the embedding point (paper III.A).
+
+    Animated kinematically with the upper-body joint laws; its wrench at the
+    embedding point is MuJoCo's inverse dynamics of those laws, read from the
+    force/torque sensors at the embedding site (contract sign: the lower limbs'
+    wrench on the upper part, +m_upper g vertical at rest; REP-103 axes).
+    """
+
+    def __init__(self, model: mujoco.MjModel):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.joint_names = contract.UPPER_JOINTS
+        self._qadr, self._dadr = _joint_indices(model, self.joint_names)
+        self._fadr = model.sensor_adr[model.sensor("embedding_force").id]
+        self._tadr = model.sensor_adr[model.sensor("embedding_torque").id]
+        self._site = model.site("torso_embedding").id
+
+    def wrench(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """[Fx Fy Fz Mx My Mz] at the embedding point [N, N m] for the laws' (q, q', q'')."""
+        d = self.data
+        d.qpos[self._qadr] = q
+        d.qvel[self._dadr] = qd
+        d.qacc[self._dadr] = qdd
+        mujoco.mj_inverse(self.model, d)
+        r = d.site_xmat[self._site].reshape(3, 3)
+        f = r @ d.sensordata[self._fadr : self._fadr + 3]
+        t = r @ d.sensordata[self._tadr : self._tadr + 3]
+        return np.concatenate([f, t])
+
+
+class Simulation:
+    """A walking model (human25 or robian16) on flat ground, stepped tick by tick.
+
+    model: a compiled MjModel from robian_sim.models (actuators named as joints,
+    sites "imu", "torso_embedding", foot bodies "left_foot"/"right_foot").
+    kind: "human25" | "robian16"; control_rate [Hz].
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        kind: str,
+        control_rate: float = contract.CONTROL_RATE_HZ,
+        embedded: EmbeddedUpperBody | None = None,
+    ):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.kind = kind
+        self.joint_names = contract.joint_state_names(kind)
+        self.actuated = (
+            contract.HUMAN25_ACTUATED if kind == "human25" else contract.ROBIAN16_ACTUATED
+        )
+        self.control_rate = float(control_rate)
+        self.dt = float(model.opt.timestep)
+        self.substeps = substeps_per_tick(self.dt, self.control_rate)
+        self.tick = 0
+        self.embedded = embedded
+        self._qadr, self._dadr = _joint_indices(model, self.joint_names)
+        self._act = _actuator_indices(model, self.actuated)
+        self._act_of_joint = {n: i for i, n in enumerate(self.actuated)}
+        self.kp = model.actuator_gainprm[self._act, 0].copy()
+        self.kv = -model.actuator_biasprm[self._act, 2].copy()
+        if np.any(self.kp <= 0):
+            bad = [self.actuated[i] for i in np.flatnonzero(self.kp <= 0)]
+            raise SimulationError(f"actuators {bad} are not position servos (kp <= 0)")
+        self._cmd_cache: dict[tuple[str, ...], np.ndarray] = {}
+        self._imu_site = model.site("imu").id
+        self._base_body = model.body("pelvis").id
+        fj = model.body_jntadr[self._base_body]
+        self._base_qadr = model.jnt_qposadr[fj]
+        self._base_dadr = model.jnt_dofadr[fj]
+        self._foot_body = {s: model.body(b).id for s, b in FOOT_BODIES.items()}
+        self._foot_site = {s: model.site(f"{b}_sole").id for s, b in FOOT_BODIES.items()}
+        self._foot_geoms: dict[str, set[int]] = {}
+        for side, bid in self._foot_body.items():
+            bodies = _subtree_bodies(model, bid)
+            self._foot_geoms[side] = {
+                g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies
+            }
+        self._gyro = self._sensor_adr("imu_gyro")
+        self._accel = self._sensor_adr("imu_accel")
+        self._inwalk_f = self._sensor_adr("embedding_force")
+        self._inwalk_t = self._sensor_adr("embedding_torque")
+        self._embed_site = model.site("torso_embedding").id
+        self.standing_height = float("nan")
+        self.estop = False
+
+    def _sensor_adr(self, name: str) -> int | None:
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+        return None if sid < 0 else int(self.model.sensor_adr[sid])
+
+    # ------------------------------------------------------------------ state
+    @property
+    def time_ns(self) -> int:
+        """Simulated time of the current tick [ns], exact (tick / rate)."""
+        return round(self.tick * 1_000_000_000 / self.control_rate)
+
+    def reset_standing(self, q0: dict[str, float] | None = None) -> None:
+        """Neutral double stance with the soles just touching the ground.
+
+        q0: optional joint positions [rad|m] by name (others 0).
+        """
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        if q0:
+            qadr, _ = _joint_indices(m, list(q0))
+            d.qpos[qadr] = list(q0.values())
+        d.qpos[self._base_qadr : self._base_qadr + 3] = [0.0, 0.0, 1.0]
+        d.qpos[self._base_qadr + 3 : self._base_qadr + 7] = [1.0, 0.0, 0.0, 0.0]
+        mujoco.mj_kinematics(m, d)
+        lowest = min(
+            d.geom_xpos[g][2] - m.geom_size[g][0]
+            for side in self._foot_geoms
+            for g in self._foot_geoms[side]
+            if m.geom_contype[g] or m.geom_conaffinity[g]
+        )
+        d.qpos[self._base_qadr + 2] -= lowest
+        self.hold_current_posture()
+        mujoco.mj_forward(m, d)
+        self.standing_height = float(d.qpos[self._base_qadr + 2])
+        self.tick = 0
+
+    def hold_current_posture(self) -> None:
+        """Set every servo to the current joint positions (zero velocity)."""
+        qadr, _ = _joint_indices(self.model, self.actuated)
+        self.data.ctrl[self._act] = self.data.qpos[qadr]
+
+    # --------------------------------------------------------------- commands
+    def apply_command(self, names: Sequence[str], q: np.ndarray, qd: np.ndarray) -> None:
+        """Joint targets (q [rad|m], qd) of a group of actuated joints, through the PD."""
+        key = tuple(names)
+        idx = self._cmd_cache.get(key)
+        if idx is None:
+            try:
+                idx = np.array([self._act_of_joint[n] for n in key], dtype=int)
+            except KeyError as exc:
+                raise ValueError(f"joint {exc.args[0]!r} is not actuated in {self.kind}") from None
+            self._cmd_cache[key] = idx
+        if self.estop:
+            return
+        self.data.ctrl[self._act[idx]] = pd_ctrl(q, qd, self.kp[idx], self.kv[idx])
+
+    def set_estop(self, engaged: bool) -> None:
+        """Emergency stop: joint damping only (tau = -Kv qd), commands ignored until released."""
+        self.estop = bool(engaged)
+
+    # -------------------------------------------------------------- stepping
+    def step(self) -> None:
+        """Advance one control tick (substeps physics steps in C)."""
+        m, d = self.model, self.data
+        if self.estop:
+            qadr, _ = _joint_indices(m, self.actuated)
+            d.ctrl[self._act] = d.qpos[qadr]
+        mujoco.mj_step(m, d, nstep=self.substeps)
+        self.tick += 1
+        if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
+            raise SimulationError(f"simulation diverged at t = {d.time:.4f} s (NaN state)")
+        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        if bad:
+            raise SimulationError(f"simulation diverged at t = {d.time:.4f} s (bad qacc)")
+
+    # ----------------------------------------------------------- observation
+    def foot_contact(self) -> tuple[dict[str, np.ndarray], dict[str, float], dict[str, int]]:
+        """Ground-on-foot wrench per foot, in the foot's sole frame about its sole site.
+
+        Returns (wrench [Fx Fy Fz Mx My Mz] in the sole frame, total normal force
+        [N], number of loaded contact points).
+        """
+        m, d = self.model, self.data
+        f6 = np.zeros(6)
+        out_f = {s: np.zeros(3) for s in self._foot_geoms}
+        out_m = {s: np.zeros(3) for s in self._foot_geoms}
+        normal = dict.fromkeys(self._foot_geoms, 0.0)
+        loaded = dict.fromkeys(self._foot_geoms, 0)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for side, geoms in self._foot_geoms.items():
+                if c.geom2 in geoms:
+                    sign = 1.0  # the force returned acts on geom2
+                elif c.geom1 in geoms:
+                    sign = -1.0
+                else:
+                    continue
+                mujoco.mj_contactForce(m, d, i, f6)
+                frame = c.frame.reshape(3, 3)
+                fw = sign * (frame.T @ f6[:3])
+                tw = sign * (frame.T @ f6[3:])
+                r = c.pos - d.site_xpos[self._foot_site[side]]
+                out_f[side] += fw
+                out_m[side] += np.cross(r, fw) + tw
+                if f6[0] > 1e-6:
+                    normal[side] += float(f6[0])
+                    loaded[side] += 1
+                break
+        wrench = {}
+        for side in self._foot_geoms:
+            rot = d.site_xmat[self._foot_site[side]].reshape(3, 3)
+            wrench[side] = np.concatenate([rot.T @ out_f[side], rot.T @ out_m[side]])
+        return wrench, normal, loaded
+
+    def observe(self) -> Observation:
+        """The robot's report for the current tick."""
+        d = self.data
+        # q and q' are exact at t_k. Sensors and contact forces come from the
+        # forward pass of the tick's last physics step, i.e. t_k - dt: one
+        # physics step of sensor latency, as a robot's sensors have, instead of
+        # a second forward pass per tick that would cost a third of the physics.
+        q = d.qpos[self._qadr].copy()
+        qd = d.qvel[self._dadr].copy()
+        effort = d.qfrc_actuator[self._dadr] + d.qfrc_passive[self._dadr]
+        b = self._base_qadr
+        quat = d.qpos[b + 3 : b + 7].copy()
+        bd = self._base_dadr
+        gyro = (
+            d.sensordata[self._gyro : self._gyro + 3].copy()
+            if self._gyro is not None
+            else (d.qvel[bd + 3 : bd + 6].copy())
+        )
+        accel = (
+            d.sensordata[self._accel : self._accel + 3].copy()
+            if self._accel is not None
+            else np.zeros(3)
+        )
+        wrench, normal, loaded = self.foot_contact()
+        in_walk = None
+        if self._inwalk_f is not None and self.kind == "human25":
+            r = d.site_xmat[self._embed_site].reshape(3, 3)
+            f = r @ d.sensordata[self._inwalk_f : self._inwalk_f + 3]
+            t = r @ d.sensordata[self._inwalk_t : self._inwalk_t + 3]
+            in_walk = np.concatenate([f, t])
+        return Observation(
+            time_ns=self.time_ns,
+            joint_names=self.joint_names,
+            q=q,
+            qd=qd,
+            effort=effort,
+            imu_quat_wxyz=quat,
+            imu_gyro=gyro,
+            imu_accel=accel,
+            foot_wrench=wrench,
+            foot_normal_force=normal,
+            foot_loaded_points=loaded,
+            base_pos=d.qpos[b : b + 3].copy(),
+            base_quat_wxyz=quat,
+            base_linvel=d.qvel[bd : bd + 3].copy(),
+            base_angvel=d.qvel[bd + 3 : bd + 6].copy(),
+            in_walk_wrench=in_walk,
+        )
+
+    def base_tilt(self) -> float:
+        """Angle between the pelvis z axis and the vertical [rad]."""
+        w, x, y, z = self.data.qpos[self._base_qadr + 3 : self._base_qadr + 7]
+        zz = 1.0 - 2.0 * (x * x + y * y)
+        return float(math.acos(max(-1.0, min(1.0, zz))))
+
+    def fallen(self) -> bool:
+        """Pelvis tilted beyond 30 degrees or lower than 80 % of its standing height."""
+        h = float(self.data.qpos[self._base_qadr + 2])
+        return self.base_tilt() > FALL_TILT_RAD or h < FALL_HEIGHT_FRACTION * self.standing_height
+
+
+def _add_imu_sensors(spec: mujoco.MjSpec) -> None:
+    """A gyro and an accelerometer at the pelvis "imu" site, unless the model has them."""
+    names = {s.name for s in spec.sensors}
+    if "imu_gyro" not in names:
+        spec.add_sensor(
+            name="imu_gyro",
+            type=mujoco.mjtSensor.mjSENS_GYRO,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname="imu",
+        )
+    if "imu_accel" not in names:
+        spec.add_sensor(
+            name="imu_accel",
+            type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname="imu",
+        )
+
+
+def build_simulation(
+    kind: str = "robian16",
+    mass: float | None = None,
+    height: float | None = None,
+    params: dict | None = None,
+    dt: float = contract.PHYSICS_DT,
+    control_rate: float = contract.CONTROL_RATE_HZ,
+    with_embedded: bool = True,
+) -> tuple[Simulation, str]:
+    """The walking model of `kind` ready to step, and its MJCF text.
+
+    mass [kg], height [m]: None for the parameter file's; dt: physics timestep
+    [s]; control_rate [Hz]; with_embedded: also build the embedded upper body
+    (the GSE's wrench source).
+    """
+    from robian_sim import models
+
+    if kind not in contract.MODELS:
+        raise ValueError(f"model must be one of {contract.MODELS}, got {kind!r}")
+    substeps_per_tick(dt, control_rate)  # fail early, before building anything
+    spec = models.build_spec(kind, mass=mass, height=height, params=params)
+    _add_imu_sensors(spec)
+    spec.option.timestep = dt
+    model = spec.compile()
+    xml = spec.to_xml()
+    embedded = None
+    if with_embedded:
+        up = models.build_spec("upper_body", mass=mass, height=height, params=params)
+        embedded = EmbeddedUpperBody(up.compile())
+    return Simulation(model, kind, control_rate=control_rate, embedded=embedded), xml

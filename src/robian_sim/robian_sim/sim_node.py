@@ -1,0 +1,362 @@
+"""sim_node: the MuJoCo robot behind the Robian contract (DESIGN section 3).
+
+Thin glue around `robian_sim.sim_core`: parameters, publishers, command
+subscriptions and the clock. Two clock modes:
+
+- lockstep (default): publish the state of tick k, wait for the commands of
+  tick k (matched by header stamp), step, repeat. A command that does not come
+  within `lockstep_timeout` aborts the run with a clear error: never a silent
+  freeze.
+- realtime: the same loop paced by wall time; the latest valid command is held.
+
+The embedded upper body's wrench (/torso/wrench, the GSE's input) is computed
+here from the upper-body gait laws of `gait_source`, because it belongs to the
+tick's state: the GSE must see tick k's wrench before the RPPP command of
+tick k can exist.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from robian_msgs_py import contract
+from robian_msgs_py import convert as cv
+from robian_sim.sim_core import Observation, SimulationError, build_simulation
+
+#: Diagnostics are published every this many ticks.
+DIAG_EVERY_TICKS = 50
+
+
+class SimNode(Node):
+    """Publishes the robot's state tick by tick and applies the joint commands."""
+
+    def __init__(self, **kwargs):
+        super().__init__("sim_node", **kwargs)
+        self.declare_parameter("model", "robian16")
+        self.declare_parameter("mass", 0.0)  # [kg], 0: from the parameter file
+        self.declare_parameter("height", 0.0)  # [m], 0: from the parameter file
+        self.declare_parameter("params_file", "")
+        self.declare_parameter("physics_dt", contract.PHYSICS_DT)
+        self.declare_parameter("control_rate", contract.CONTROL_RATE_HZ)
+        self.declare_parameter("clock_mode", "lockstep")
+        self.declare_parameter("gait_source", "normative")
+        self.declare_parameter("duration", 0.0)  # [s], 0: the whole gait schedule
+        self.declare_parameter("lockstep_timeout", contract.LOCKSTEP_TIMEOUT_S)
+        self.declare_parameter("start_timeout", 30.0)  # [s] to discover the graph
+        self.declare_parameter("expected_subscribers", 1)  # on /joint_states before tick 0
+        self.declare_parameter("stop_after_fall", 0.5)  # [s] of sim time, <0: never
+        self.declare_parameter(
+            "lockstep_commands", Parameter.Type.STRING_ARRAY
+        )  # default depends on the model
+
+        self.kind = self._param_choice("model", contract.MODELS)
+        self.clock_mode = self._param_choice("clock_mode", ("lockstep", "realtime"))
+        mass = self.get_parameter("mass").value or None
+        height = self.get_parameter("height").value or None
+        rate = float(self.get_parameter("control_rate").value)
+        dt = float(self.get_parameter("physics_dt").value)
+        params_file = self.get_parameter("params_file").value or None
+
+        from robian_sim.params import load_params
+
+        params = load_params(params_file)
+        self.sim, self.xml = build_simulation(
+            self.kind, mass=mass, height=height, params=params, dt=dt, control_rate=rate
+        )
+        self.gait = self._load_gait(self.get_parameter("gait_source").value)
+        duration = float(self.get_parameter("duration").value)
+        self.duration = duration if duration > 0 else float(self.gait.duration)
+        self.n_ticks = round(self.duration * rate)
+        self.timeout = float(self.get_parameter("lockstep_timeout").value)
+
+        default_cmds = (
+            [contract.LEG_COMMAND.name, contract.RPPP_COMMAND.name]
+            if self.kind == "robian16"
+            else [contract.LEG_COMMAND.name, contract.UPPER_COMMAND.name]
+        )
+        cmds = self.get_parameter_or(
+            "lockstep_commands", Parameter("x", Parameter.Type.STRING_ARRAY, default_cmds)
+        ).value
+        self.command_topics = list(cmds) if cmds else default_cmds
+
+        qos = {t.name: t.qos.to_rclpy() for t in contract.TOPICS}
+        self.pub = {
+            t.name: self.create_publisher(t.msg_class, t.name, qos[t.name])
+            for t in (
+                contract.CLOCK,
+                contract.JOINT_STATES,
+                contract.IMU,
+                contract.FOOT_CONTACT_LEFT,
+                contract.FOOT_CONTACT_RIGHT,
+                contract.ODOM,
+                contract.ROBOT_DESCRIPTION,
+                contract.TORSO_WRENCH,
+                contract.TORSO_WRENCH_IN_WALK,
+                contract.RUN_STATE,
+                contract.DIAGNOSTICS,
+            )
+        }
+        self.pending: dict[str, tuple[int, list[str], np.ndarray, np.ndarray]] = {}
+        self.rejected = 0
+        self.reject_reasons: dict[str, int] = {}
+        for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND, contract.RPPP_COMMAND):
+            self.create_subscription(
+                t.msg_class, t.name, lambda msg, n=t.name: self._on_command(n, msg), qos[t.name]
+            )
+        self.create_subscription(
+            contract.ESTOP.msg_class, contract.ESTOP.name, self._on_estop, qos[contract.ESTOP.name]
+        )
+        self.fell_at: float | None = None
+        self.step_cost_s = 0.0
+        self.wall_start = 0.0
+        self.late_ticks = 0  # realtime: ticks that started after their deadline
+        self.get_logger().info(
+            f"{self.kind}: {self.sim.model.nu} actuators, dt {dt} s, {rate} Hz control "
+            f"({self.sim.substeps} sub-steps), {self.clock_mode}, {self.duration:.3f} s"
+        )
+
+    # ------------------------------------------------------------ parameters
+    def _param_choice(self, name: str, allowed: tuple[str, ...]) -> str:
+        value = self.get_parameter(name).value
+        if value not in allowed:
+            raise ValueError(f"parameter {name!r} = {value!r}; allowed: {', '.join(allowed)}")
+        return value
+
+    def _load_gait(self, source: str):
+        from robian_sim.gait import load_gait
+
+        return load_gait(source)
+
+    # -------------------------------------------------------------- commands
+    def _reject(self, reason: str) -> None:
+        self.rejected += 1
+        self.reject_reasons[reason] = self.reject_reasons.get(reason, 0) + 1
+
+    def _on_command(self, topic: str, msg) -> None:
+        try:
+            stamp, names, q, qd, _ = cv.joint_trajectory_arrays(msg)
+        except ValueError:
+            self._reject("empty")
+            return
+        if len(q) != len(names) or len(qd) != len(names):
+            self._reject("size")
+            return
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            self._reject("nan")
+            return
+        if any(n not in self.sim._act_of_joint for n in names):
+            self._reject("joint_names")
+            return
+        if self.clock_mode == "lockstep" and stamp != self.sim.time_ns:
+            self._reject("stamp")
+            return
+        self.pending[topic] = (stamp, names, q, qd)
+
+    def _on_estop(self, msg) -> None:
+        self.sim.set_estop(bool(msg.data))
+        self.get_logger().warn(f"emergency stop {'engaged' if msg.data else 'released'}")
+
+    # ------------------------------------------------------------ publishing
+    def _publish_tick(self, obs: Observation) -> None:
+        t = obs.time_ns
+        p = self.pub
+        p[contract.CLOCK.name].publish(cv.clock_msg(t))
+        p[contract.JOINT_STATES.name].publish(
+            cv.joint_state_msg(t, obs.joint_names, obs.q, obs.qd, obs.effort)
+        )
+        p[contract.IMU.name].publish(
+            cv.imu_msg(t, contract.FRAME_IMU, obs.imu_quat_wxyz, obs.imu_gyro, obs.imu_accel)
+        )
+        p[contract.FOOT_CONTACT_LEFT.name].publish(
+            cv.wrench_msg(t, contract.FRAME_LEFT_FOOT, obs.foot_wrench["left"])
+        )
+        p[contract.FOOT_CONTACT_RIGHT.name].publish(
+            cv.wrench_msg(t, contract.FRAME_RIGHT_FOOT, obs.foot_wrench["right"])
+        )
+        p[contract.ODOM.name].publish(
+            cv.odometry_msg(
+                t,
+                contract.FRAME_ODOM,
+                contract.FRAME_BASE,
+                obs.base_pos,
+                obs.base_quat_wxyz,
+                obs.base_linvel,
+                obs.base_angvel,
+            )
+        )
+        if self.sim.embedded is not None:
+            q, qd, qdd = self._upper_laws(t * 1e-9)
+            p[contract.TORSO_WRENCH.name].publish(
+                cv.wrench_msg(t, contract.FRAME_EMBEDDING, self.sim.embedded.wrench(q, qd, qdd))
+            )
+        if obs.in_walk_wrench is not None:
+            p[contract.TORSO_WRENCH_IN_WALK.name].publish(
+                cv.wrench_msg(t, contract.FRAME_EMBEDDING, obs.in_walk_wrench)
+            )
+
+    def _upper_laws(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if not hasattr(self, "_upper_idx"):
+            names = list(self.gait.joint_names)
+            self._upper_idx = np.array([names.index(n) for n in contract.UPPER_JOINTS])
+        q, qd, qdd = self.gait.evaluate(t)
+        i = self._upper_idx
+        return np.asarray(q)[i], np.asarray(qd)[i], np.asarray(qdd)[i]
+
+    def _publish_diagnostics(self, level: int = 0, message: str = "") -> None:
+        wall = time.perf_counter() - self.wall_start
+        sim_t = self.sim.time_ns * 1e-9
+        values = {
+            "ticks": self.sim.tick,
+            "sim_time_s": f"{sim_t:.6f}",
+            "real_time_factor": f"{(sim_t / wall) if wall > 0 else 0.0:.3f}",
+            "step_cost_us": f"{1e6 * self.step_cost_s / max(1, self.sim.tick):.1f}",
+            "rejected_commands": self.rejected,
+            "fell": self.fell_at is not None,
+            "fell_at_s": "" if self.fell_at is None else f"{self.fell_at:.4f}",
+            "clock_mode": self.clock_mode,
+            "late_ticks": self.late_ticks,
+        }
+        values.update({f"rejected_{k}": v for k, v in self.reject_reasons.items()})
+        self.pub[contract.DIAGNOSTICS.name].publish(
+            cv.diagnostic_msg(self.sim.time_ns, "sim_node", values, level, message, self.kind)
+        )
+
+    def set_run_state(self, state: str) -> None:
+        """Publish running | done | aborted on /robian/run_state."""
+        self.pub[contract.RUN_STATE.name].publish(cv.string_msg(state))
+
+    # ------------------------------------------------------------------ run
+    def wait_for_graph(self, executor) -> None:
+        """Block until the command publishers and the expected subscribers are matched."""
+        deadline = time.monotonic() + float(self.get_parameter("start_timeout").value)
+        want_subs = int(self.get_parameter("expected_subscribers").value)
+        js = self.pub[contract.JOINT_STATES.name]
+        while True:
+            missing = (
+                [t for t in self.command_topics if self.count_publishers(t) == 0]
+                if self.clock_mode == "lockstep"
+                else []
+            )
+            if not missing and js.get_subscription_count() >= want_subs:
+                return
+            if time.monotonic() > deadline:
+                raise TimeoutError(
+                    f"graph not ready after {self.get_parameter('start_timeout').value} s: "
+                    f"no publisher on {missing or '-'}; /joint_states has "
+                    f"{js.get_subscription_count()} of {want_subs} expected subscribers"
+                )
+            executor.spin_once(timeout_sec=0.01)
+
+    def run(self, executor) -> int:
+        """Run the schedule; returns the process exit status (0 done, 1 aborted)."""
+        self.sim.reset_standing()
+        self.pub[contract.ROBOT_DESCRIPTION.name].publish(cv.string_msg(self.xml))
+        self.wait_for_graph(executor)
+        self.set_run_state("running")
+        self.wall_start = time.perf_counter()
+        period = 1.0 / self.sim.control_rate
+        stop_after_fall = float(self.get_parameter("stop_after_fall").value)
+        try:
+            while True:
+                obs = self.sim.observe()
+                self._publish_tick(obs)
+                if self.sim.tick % DIAG_EVERY_TICKS == 0:
+                    self._publish_diagnostics()
+                if self.sim.tick >= self.n_ticks:
+                    break
+                if self.fell_at is not None and stop_after_fall >= 0:
+                    if self.sim.time_ns * 1e-9 - self.fell_at >= stop_after_fall:
+                        self.get_logger().warn(f"fell at {self.fell_at:.3f} s; run stopped")
+                        break
+                if self.clock_mode == "lockstep":
+                    self._await_commands(executor)
+                else:
+                    target = self.wall_start + (self.sim.tick + 1) * period
+                    remaining = target - time.perf_counter()
+                    if remaining < 0:
+                        self.late_ticks += 1
+                    while remaining > 0:
+                        executor.spin_once(timeout_sec=remaining)
+                        remaining = target - time.perf_counter()
+                for _, names, q, qd in self.pending.values():
+                    self.sim.apply_command(names, q, qd)
+                if self.clock_mode == "lockstep":
+                    self.pending.clear()
+                t0 = time.perf_counter()
+                self.sim.step()
+                self.step_cost_s += time.perf_counter() - t0
+                if self.fell_at is None and self.sim.fallen():
+                    self.fell_at = self.sim.time_ns * 1e-9
+                    self.get_logger().warn(f"the robot fell at t = {self.fell_at:.3f} s")
+        except (SimulationError, TimeoutError) as exc:
+            self.get_logger().error(str(exc))
+            self._publish_diagnostics(level=2, message=str(exc))
+            self.set_run_state("aborted")
+            return 1
+        self._publish_diagnostics(message="done")
+        self.set_run_state("done")
+        wall = time.perf_counter() - self.wall_start
+        self.get_logger().info(
+            f"done: {self.sim.tick} ticks, {self.sim.time_ns * 1e-9:.3f} s simulated in "
+            f"{wall:.2f} s (real-time factor {self.sim.time_ns * 1e-9 / wall:.2f})"
+            + ("" if self.fell_at is None else f", fell at {self.fell_at:.3f} s")
+        )
+        return 0
+
+    def _await_commands(self, executor) -> None:
+        deadline = time.monotonic() + self.timeout
+        while any(t not in self.pending for t in self.command_topics):
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                missing = [t for t in self.command_topics if t not in self.pending]
+                raise TimeoutError(
+                    f"lockstep: no command on {', '.join(missing)} for tick {self.sim.tick} "
+                    f"(t = {self.sim.time_ns * 1e-9:.4f} s) within {self.timeout} s; "
+                    "is the controller running?"
+                )
+            executor.spin_once(timeout_sec=min(remaining, 0.1))
+
+    def flush(self, timeout_s: float = 5.0) -> None:
+        """Wait until subscribers have acknowledged what was published (reliable QoS)."""
+        for pub in self.pub.values():
+            try:
+                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=timeout_s))
+            except Exception:  # noqa: BLE001 - best effort at shutdown
+                pass
+
+
+def main(args: list[str] | None = None) -> int:
+    """Start sim_node, run the schedule, exit 0 when done and 1 when aborted."""
+    rclpy.init(args=args)
+    status = 1
+    node = None
+    try:
+        node = SimNode()
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        status = node.run(executor)
+        node.flush()
+    except KeyboardInterrupt:
+        if node is not None:
+            node.set_run_state("aborted")
+            node.flush(1.0)
+        status = 130
+    except (ValueError, KeyError) as exc:
+        print(f"sim_node: error: {exc}", file=sys.stderr)
+        status = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
