@@ -29,6 +29,8 @@ setup(
     entry_points={
         "console_scripts": [
             # executables: "<name> = <module>:main"
+            "gait_player = robian_control.gait_player:main",
+            "zmp_controller = robian_control.zmp_controller:main",
         ],
     },
 )

@@ -29,6 +29,7 @@ setup(
     entry_points={
         "console_scripts": [
             # executables: "<name> = <module>:main"
+            "sim_node = robian_sim.sim_node:main",
         ],
     },
 )
