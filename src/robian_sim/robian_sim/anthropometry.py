@@ -28,18 +28,26 @@ class Segment:
     endpoints: str
     mass_pct: float  # % of body mass
     com_pct: float  # % of length from the proximal endpoint
-    r_sagittal_pct: float  # radius of gyration, % of length
+    # Radii of gyration, % of length, about the segment's sagittal (antero-posterior,
+    # x), transverse (medio-lateral, y) and longitudinal (z) axes through its CoM.
+    r_sagittal_pct: float
     r_transverse_pct: float
     r_longitudinal_pct: float
     length_mm: float  # reference subject (stature 1741 mm)
 
 
-#: de Leva (1996), Table 4, male. Head with endpoints vertex-gonion (the
-#: variant whose CoM is measured from the vertex).
+#: de Leva (1996), Table 4, male. Values checked against an independent
+#: transcription of the table (R. Gurchiek's deleva.m lookup, 2018). Table 4 has two
+#: rows for the head and the upper trunk; the model stacks the segments end to end,
+#: so it uses the rows that share endpoints: head VERT-CERV (vertex to cervicale,
+#: head and neck; the VERT-GONI row with 203.3 mm, 59.76 %, 36.2/37.6/31.2 ends at
+#: the gonion and would leave the neck out of the chain) and upper trunk CERV-XYPH
+#: (the SUPR-XYPH row is 170.7 mm, 29.99 %, 71.6/45.4/65.9). Both head rows carry
+#: the same 6.94 % of the mass.
 DE_LEVA_MALE: dict[str, Segment] = {
     s.name: s
     for s in (
-        Segment("head", "VERT-GONI", 6.94, 59.76, 36.2, 37.6, 31.2, 203.3),
+        Segment("head", "VERT-CERV", 6.94, 50.02, 30.3, 31.5, 26.1, 242.9),
         Segment("upper_trunk", "CERV-XYPH", 15.96, 50.66, 50.5, 32.0, 46.5, 242.1),
         Segment("middle_trunk", "XYPH-OMPH", 16.33, 45.02, 48.2, 38.3, 46.8, 215.5),
         Segment("lower_trunk", "OMPH-MIDH", 11.17, 61.15, 61.5, 55.1, 58.7, 145.7),
