@@ -1,0 +1,230 @@
+"""The honest outcome of a walk, computed from its bag (no ROS, no DDS).
+
+Ground truth (/odom) is allowed here and only here: evaluation is not
+control. The figures follow DESIGN section 7: a fall is a pelvis tilt beyond
+30 degrees or a pelvis lower than 80 % of its standing height; foot slip is
+the horizontal travel of a sole while it is loaded (per stance).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from robian_msgs_py import contract
+from robian_msgs_py import convert as cv
+
+#: A foot carrying more than this fraction of body weight is in stance.
+STANCE_LOAD_FRACTION = 0.1
+
+
+@dataclass
+class WalkSummary:
+    """Figures of one run (SI units; angles in degrees)."""
+
+    model: str = ""
+    sim_time_s: float = 0.0
+    ticks: int = 0
+    fell: bool = False
+    fell_at_s: float | None = None
+    max_tilt_deg: float = 0.0
+    min_height_ratio: float = 1.0
+    distance_m: float = 0.0
+    lateral_drift_m: float = 0.0
+    final_speed_mps: float = 0.0
+    stands_at_end: bool = False
+    slip_per_stance_mm: list[float] = field(default_factory=list)
+    max_slip_mm: float = 0.0
+    leg_tracking_rms_deg: float | None = None
+    rppp_range_m: dict[str, list[float]] = field(default_factory=dict)
+    real_time_factor: float | None = None
+    wall_time_s: float | None = None
+    extras: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """Plain dict for JSON."""
+        return asdict(self)
+
+    def lines(self) -> list[str]:
+        """Human-readable summary lines."""
+        out = [
+            f"model            {self.model}",
+            f"simulated        {self.sim_time_s:.3f} s ({self.ticks} ticks)",
+        ]
+        if self.wall_time_s is not None:
+            out.append(
+                f"wall time        {self.wall_time_s:.2f} s (real-time factor "
+                f"{self.real_time_factor:.2f})"
+            )
+        out += [
+            "fell             " + (f"YES at {self.fell_at_s:.3f} s" if self.fell else "no"),
+            f"pelvis           max tilt {self.max_tilt_deg:.1f} deg, min height "
+            f"{100 * self.min_height_ratio:.0f} % of standing",
+            f"distance         {self.distance_m:.3f} m forward, {self.lateral_drift_m:+.3f} m "
+            "lateral",
+            f"at the end       speed {self.final_speed_mps:.3f} m/s, "
+            + ("standing" if self.stands_at_end else "NOT standing still"),
+            f"foot slip        max {self.max_slip_mm:.1f} mm over "
+            f"{len(self.slip_per_stance_mm)} stances",
+        ]
+        if self.leg_tracking_rms_deg is not None:
+            out.append(f"leg tracking     RMS {self.leg_tracking_rms_deg:.2f} deg")
+        for k, (lo, hi) in self.rppp_range_m.items():
+            out.append(f"{k:<16} {lo:+.3f} .. {hi:+.3f}")
+        for k, v in self.extras.items():
+            out.append(f"{k:<16} {v:.4g}")
+        return out
+
+
+def read_bag_messages(bag: Path, topics: set[str] | None = None) -> dict[str, list]:
+    """Decoded messages of a rosbag2 MCAP bag by topic, in log-time order.
+
+    Uses the independent mcap + mcap_ros2 readers; bag is a bag directory or
+    an .mcap file.
+    """
+    from mcap_ros2.reader import read_ros2_messages
+
+    bag = Path(bag)
+    files = sorted(bag.glob("*.mcap")) if bag.is_dir() else [bag]
+    if not files:
+        raise FileNotFoundError(f"no .mcap file in {str(bag)!r}")
+    out: dict[str, list] = defaultdict(list)
+    for f in files:
+        for m in read_ros2_messages(str(f), topics=list(topics) if topics else None):
+            out[m.channel.topic].append(m.ros_msg)
+    return out
+
+
+def _tilt(q_wxyz: np.ndarray) -> float:
+    _, x, y, _ = q_wxyz
+    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
+
+
+def summarize(bag: Path, model_kind: str | None = None) -> WalkSummary:
+    """WalkSummary of the run recorded in bag."""
+    wanted = {
+        contract.ODOM.name,
+        contract.JOINT_STATES.name,
+        contract.FOOT_CONTACT_LEFT.name,
+        contract.FOOT_CONTACT_RIGHT.name,
+        contract.LEG_COMMAND.name,
+        contract.RPPP_COMMAND.name,
+        contract.DIAGNOSTICS.name,
+    }
+    msgs = read_bag_messages(bag, wanted)
+    s = WalkSummary()
+    odom = msgs.get(contract.ODOM.name, [])
+    if not odom:
+        raise ValueError(f"bag {str(bag)!r} has no {contract.ODOM.name}: cannot evaluate a walk")
+    t = np.array([cv.time_to_ns(m.header.stamp) * 1e-9 for m in odom])
+    pos = np.array([cv.odometry_arrays(m)[0] for m in odom])
+    quat = np.array([cv.odometry_arrays(m)[1] for m in odom])
+    vel = np.array([cv.odometry_arrays(m)[2] for m in odom])
+    tilt = np.array([_tilt(q) for q in quat])
+    h0 = pos[0, 2]
+    ratio = pos[:, 2] / h0
+    s.sim_time_s = float(t[-1] - t[0])
+    s.ticks = len(t) - 1
+    s.max_tilt_deg = float(np.degrees(tilt.max()))
+    s.min_height_ratio = float(ratio.min())
+    fallen = (tilt > math.radians(30.0)) | (ratio < 0.8)
+    if fallen.any():
+        s.fell = True
+        s.fell_at_s = float(t[np.argmax(fallen)])
+    s.distance_m = float(pos[-1, 0] - pos[0, 0])
+    s.lateral_drift_m = float(pos[-1, 1] - pos[0, 1])
+    last = t >= t[-1] - 0.5
+    s.final_speed_mps = float(np.linalg.norm(vel[last, :2], axis=1).mean())
+    s.stands_at_end = (not s.fell) and s.final_speed_mps < 0.05
+
+    js = msgs.get(contract.JOINT_STATES.name, [])
+    if model_kind is None and js:
+        model_kind = "robian16" if "rppp_yaw" in js[0].name else "human25"
+    s.model = model_kind or ""
+    if js and model_kind:
+        _foot_slip(s, model_kind, odom, js, msgs)
+        _tracking(s, js, msgs.get(contract.LEG_COMMAND.name, []))
+        _rppp_ranges(s, js)
+    for d in msgs.get(contract.DIAGNOSTICS.name, []):
+        vals = cv.diagnostic_values(d).get("sim_node")
+        if vals and "real_time_factor" in vals:
+            s.real_time_factor = float(vals["real_time_factor"])
+    return s
+
+
+def _foot_slip(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -> None:
+    """Slip per stance: horizontal travel of each sole site while it is loaded."""
+    import mujoco
+
+    from robian_sim import models
+
+    m = models.build_model(kind)
+    d = mujoco.MjData(m)
+    names = list(js[0].name)
+    qadr = [m.jnt_qposadr[m.joint(n).id] for n in names]
+    free = m.jnt_qposadr[m.body_jntadr[m.body("pelvis").id]]
+    sites = {side: m.site(f"{side}_foot_sole").id for side in contract.SIDES}
+    weight = float(np.sum(m.body_mass)) * 9.81
+    load = {
+        "left": [cv.wrench_array(w)[2] for w in msgs.get(contract.FOOT_CONTACT_LEFT.name, [])],
+        "right": [cv.wrench_array(w)[2] for w in msgs.get(contract.FOOT_CONTACT_RIGHT.name, [])],
+    }
+    n = min(len(odom), len(js), len(load["left"]), len(load["right"]))
+    feet = {side: np.zeros((n, 2)) for side in sites}
+    for k in range(n):
+        p, q, _, _ = cv.odometry_arrays(odom[k])
+        d.qpos[free : free + 3] = p
+        d.qpos[free + 3 : free + 7] = q
+        d.qpos[qadr] = js[k].position
+        mujoco.mj_kinematics(m, d)
+        for side, sid in sites.items():
+            feet[side][k] = d.site_xpos[sid][:2]
+    slips = []
+    for side in sites:
+        loaded = np.asarray(load[side][:n]) > STANCE_LOAD_FRACTION * weight
+        k = 0
+        while k < n:
+            if not loaded[k]:
+                k += 1
+                continue
+            j = k
+            while j < n and loaded[j]:
+                j += 1
+            if j - k > 5:  # ignore flickers of a few ticks
+                track = feet[side][k:j]
+                slips.append(float(np.max(np.linalg.norm(track - track[0], axis=1))) * 1e3)
+            k = j
+    s.slip_per_stance_mm = slips
+    s.max_slip_mm = max(slips) if slips else 0.0
+
+
+def _tracking(s: WalkSummary, js: list, cmds: list) -> None:
+    """RMS leg tracking error: command of tick k against the measured state of tick k+1."""
+    if not cmds:
+        return
+    by_stamp = {cv.time_to_ns(m.header.stamp): m for m in js}
+    stamps = sorted(by_stamp)
+    nxt = dict(zip(stamps[:-1], stamps[1:], strict=True))
+    errs = []
+    for c in cmds:
+        st, names, q, _, _ = cv.joint_trajectory_arrays(c)
+        if st not in nxt:
+            continue
+        meas = by_stamp[nxt[st]]
+        idx = {n: i for i, n in enumerate(meas.name)}
+        errs.append([q[i] - meas.position[idx[n]] for i, n in enumerate(names)])
+    if errs:
+        s.leg_tracking_rms_deg = float(np.degrees(np.sqrt(np.mean(np.square(errs)))))
+
+
+def _rppp_ranges(s: WalkSummary, js: list) -> None:
+    names = list(js[0].name)
+    for j in contract.RPPP_JOINTS:
+        if j in names:
+            i = names.index(j)
+            v = [m.position[i] for m in js]
+            s.rppp_range_m[j] = [float(min(v)), float(max(v))]

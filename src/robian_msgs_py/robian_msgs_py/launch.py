@@ -1,0 +1,135 @@
+"""Starting and stopping a graph of node processes (what ros2 launch would do here).
+
+Each node runs as its own process, started from its installed executable
+(`<prefix>/lib/<package>/<executable>`, resolved through the ament index as
+`ros2 run` does), in its own session so that the graph is shut down in a
+chosen order: the simulator first, the controllers next and the recorder last,
+so that the bag holds everything that was published.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+
+class LaunchError(RuntimeError):
+    """A node could not be found or started."""
+
+
+def find_executable(package: str, executable: str) -> Path:
+    """Path of an installed executable, resolved as `ros2 run` does.
+
+    Raises LaunchError naming the package or executable that is missing.
+    """
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+    try:
+        prefix = Path(get_package_prefix(package))
+    except PackageNotFoundError:
+        raise LaunchError(f"Package '{package}' not found") from None
+    path = prefix / "lib" / package / executable
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        available = sorted(p.name for p in (prefix / "lib" / package).glob("*"))
+        raise LaunchError(
+            f"No executable '{executable}' found in package '{package}' "
+            f"(available: {', '.join(available) or 'none'})"
+        )
+    return path
+
+
+def ros_args(params: Mapping[str, object] | None = None, remaps: Sequence[str] = ()) -> list[str]:
+    """`--ros-args -p name:=value ... -r from:=to ...` for a node's command line."""
+    out: list[str] = []
+    for k, v in (params or {}).items():
+        if isinstance(v, bool):
+            text = "true" if v else "false"
+        elif isinstance(v, (list, tuple)):
+            text = "[" + ",".join(f"'{x}'" if isinstance(x, str) else str(x) for x in v) + "]"
+        else:
+            text = str(v)
+        out += ["-p", f"{k}:={text}"]
+    for r in remaps:
+        out += ["-r", r]
+    return ["--ros-args", *out] if out else []
+
+
+class NodeProcess:
+    """One node process with its output in a log file.
+
+    name: a label for messages; argv: the command; log_path: where stdout and
+    stderr go (the log is kept next to the bag).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        argv: Sequence[str],
+        log_path: Path,
+        env: Mapping[str, str] | None = None,
+    ):
+        self.name = name
+        self.argv = [str(a) for a in argv]
+        self.log_path = Path(log_path)
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self._log = open(self.log_path, "ab")  # noqa: SIM115 - lives as long as the process
+        try:
+            self.proc = subprocess.Popen(
+                self.argv,
+                stdout=self._log,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+                env=dict(os.environ if env is None else env),
+                start_new_session=True,
+            )
+        except OSError as exc:
+            self._log.close()
+            raise LaunchError(f"cannot start {name}: {exc}") from None
+
+    @property
+    def returncode(self) -> int | None:
+        """Exit status, or None while running."""
+        return self.proc.poll()
+
+    def wait(self, timeout: float | None = None) -> int | None:
+        """Wait for exit up to timeout [s]; the exit status or None."""
+        try:
+            return self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def stop(self, grace_s: float = 5.0) -> int:
+        """SIGINT, then SIGTERM, then SIGKILL, each after grace_s [s]; the exit status."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if self.proc.poll() is not None:
+                break
+            try:
+                self.proc.send_signal(sig)
+            except ProcessLookupError:
+                break
+            if self.wait(grace_s) is not None:
+                break
+        self._log.close()
+        return self.proc.wait()
+
+    def tail(self, lines: int = 15) -> str:
+        """The last lines of the node's log (for error messages)."""
+        try:
+            text = self.log_path.read_text(errors="replace").splitlines()
+        except OSError:
+            return ""
+        return "\n".join(text[-lines:])
+
+
+def wait_all(procs: Sequence[NodeProcess], timeout: float) -> bool:
+    """Wait until every process has exited, up to timeout [s]; True if all did."""
+    deadline = time.monotonic() + timeout
+    for p in procs:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0 or p.wait(remaining) is None:
+            return False
+    return True
