@@ -1,0 +1,184 @@
+"""zmp_controller: the moving-mass ZMP controller node (paper section IV).
+
+Collects, for each tick, /joint_states, /imu, /foot_contact/left and /right and
+/gse/joint_command with the same stamp (the lockstep sim publishes them all for
+tick k), runs robian_control.balance.BalanceController, and publishes /zmp,
+/zmp/filtered, /zmp_controller/mass_accel and the command the robot executes,
+/rppp/joint_command. It never subscribes to /odom: hardware has none.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+
+from robian_control.balance import BalanceController, FootKinematics
+from robian_control.zmp import MassLawGains
+from robian_msgs_py import contract
+from robian_msgs_py import convert as cv
+
+INPUTS = (
+    contract.JOINT_STATES,
+    contract.IMU,
+    contract.FOOT_CONTACT_LEFT,
+    contract.FOOT_CONTACT_RIGHT,
+    contract.GSE_COMMAND,
+)
+
+
+class ZmpControllerNode(Node):
+    """Answers each complete tick of inputs with the RPPP command of that tick."""
+
+    def __init__(self, **kwargs):
+        super().__init__("zmp_controller", **kwargs)
+        self.declare_parameter("zmp_enabled", True)
+        self.declare_parameter("cutoff_hz", 10.0)
+        self.declare_parameter("k_zmp", MassLawGains.k_zmp)
+        self.declare_parameter("k_p", MassLawGains.k_p)
+        self.declare_parameter("k_v", MassLawGains.k_v)
+        self.declare_parameter("control_rate", contract.CONTROL_RATE_HZ)
+        self.declare_parameter("pattern", "retargeted")
+        self.declare_parameter("gait_source", "normative")
+        self.declare_parameter("params_file", "")
+        gp = self.get_parameter
+        from robian_sim import models
+        from robian_sim.params import load_params, rppp_params
+
+        params = load_params(gp("params_file").value or None)
+        rp = rppp_params(params)
+        model = models.build_model("robian16", params=params)
+        pattern = self._pattern(gp("gait_source").value)
+        gains = MassLawGains(k_zmp=gp("k_zmp").value, k_p=gp("k_p").value, k_v=gp("k_v").value)
+        self.core = BalanceController(
+            FootKinematics(model),
+            pattern,
+            strokes={
+                "rppp_slide_x": rp.stroke_x,
+                "rppp_slide_y": rp.stroke_y,
+                "rppp_slide_z": rp.stroke_z,
+            },
+            dt=1.0 / float(gp("control_rate").value),
+            cutoff_hz=float(gp("cutoff_hz").value),
+            gains=gains,
+            enabled=bool(gp("zmp_enabled").value),
+        )
+        self.pending: dict[int, dict[str, object]] = {}
+        self.dropped = 0
+        self.latency: list[float] = []
+        self.pubs = {
+            t.name: self.create_publisher(t.msg_class, t.name, t.qos.to_rclpy())
+            for t in (
+                contract.ZMP,
+                contract.ZMP_FILTERED,
+                contract.ZMP_MASS_ACCEL,
+                contract.RPPP_COMMAND,
+                contract.DIAGNOSTICS,
+            )
+        }
+        for t in INPUTS:
+            self.create_subscription(
+                t.msg_class, t.name, lambda m, n=t.name: self._on_input(n, m), t.qos.to_rclpy()
+            )
+        self.create_subscription(
+            contract.RUN_STATE.msg_class,
+            contract.RUN_STATE.name,
+            self._on_run_state,
+            contract.RUN_STATE.qos.to_rclpy(),
+        )
+        self.finished = False
+        self.get_logger().info(f"ZMP control {'on' if self.core.enabled else 'off'}")
+
+    @staticmethod
+    def _pattern(gait_source: str):
+        from robian_control.pattern import retarget
+        from robian_sim.gait import load_gait
+
+        return retarget(load_gait(gait_source))
+
+    def _on_run_state(self, msg) -> None:
+        if msg.data in contract.RUN_STATE_FINAL:
+            self.finished = True
+
+    def _on_input(self, topic: str, msg) -> None:
+        stamp = cv.time_to_ns(msg.header.stamp)
+        slot = self.pending.setdefault(stamp, {"t0": time.perf_counter()})
+        slot[topic] = msg
+        if len(slot) == len(INPUTS) + 1:
+            del self.pending[stamp]
+            self._control(stamp, slot)
+            stale = [s for s in self.pending if s < stamp]
+            for s in stale:
+                del self.pending[s]
+            self.dropped += len(stale)
+
+    def _control(self, stamp: int, slot: dict) -> None:
+        js = slot[contract.JOINT_STATES.name]
+        imu_q, _, _ = cv.imu_arrays(slot[contract.IMU.name])
+        feet = {
+            "left": cv.wrench_array(slot[contract.FOOT_CONTACT_LEFT.name]),
+            "right": cv.wrench_array(slot[contract.FOOT_CONTACT_RIGHT.name]),
+        }
+        _, gnames, gq, gqd, gqdd = cv.joint_trajectory_arrays(slot[contract.GSE_COMMAND.name])
+        out = self.core.update(
+            stamp * 1e-9, js.name, np.asarray(js.position), imu_q, feet, gnames, gq, gqd, gqdd
+        )
+        frame = contract.FRAME_WORLD
+        if out.zmp is not None:
+            self.pubs[contract.ZMP.name].publish(cv.point_msg(stamp, frame, out.zmp))
+        if out.zmp_filtered is not None:
+            self.pubs[contract.ZMP_FILTERED.name].publish(
+                cv.point_msg(stamp, frame, out.zmp_filtered)
+            )
+        self.pubs[contract.ZMP_MASS_ACCEL.name].publish(
+            cv.vector3_msg(stamp, frame, out.mass_accel)
+        )
+        self.pubs[contract.RPPP_COMMAND.name].publish(
+            cv.joint_trajectory_msg(stamp, out.rppp_names, out.rppp_q, out.rppp_qd, out.rppp_qdd)
+        )
+        self.latency.append(time.perf_counter() - slot["t0"])
+        if len(self.latency) >= 250:
+            lat = np.array(self.latency) * 1e6
+            self.latency.clear()
+            self.pubs[contract.DIAGNOSTICS.name].publish(
+                cv.diagnostic_msg(
+                    stamp,
+                    "zmp_controller",
+                    {
+                        "latency_p50_us": f"{np.percentile(lat, 50):.0f}",
+                        "latency_p99_us": f"{np.percentile(lat, 99):.0f}",
+                        "latency_max_us": f"{lat.max():.0f}",
+                        "stroke_clamps": self.core.clamp_count,
+                        "dropped_ticks": self.dropped,
+                        "zmp_enabled": self.core.enabled,
+                    },
+                )
+            )
+
+
+def main(args: list[str] | None = None) -> int:
+    """Start zmp_controller; spin until the run is done or Ctrl-C."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ZmpControllerNode()
+        while rclpy.ok() and not node.finished:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except KeyboardInterrupt:
+        pass
+    except (ValueError, KeyError) as exc:
+        print(f"zmp_controller: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
