@@ -9,7 +9,6 @@ the horizontal travel of a sole while it is loaded (per stance).
 from __future__ import annotations
 
 import math
-from collections import defaultdict
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -17,6 +16,7 @@ import numpy as np
 
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.decoded import read_decoded
 
 #: A foot carrying more than this fraction of body weight is in stance.
 STANCE_LOAD_FRACTION = 0.1
@@ -80,25 +80,6 @@ class WalkSummary:
         return out
 
 
-def read_bag_messages(bag: Path, topics: set[str] | None = None) -> dict[str, list]:
-    """Decoded messages of a rosbag2 MCAP bag by topic, in log-time order.
-
-    Uses the independent mcap + mcap_ros2 readers; bag is a bag directory or
-    an .mcap file.
-    """
-    from mcap_ros2.reader import read_ros2_messages
-
-    bag = Path(bag)
-    files = sorted(bag.glob("*.mcap")) if bag.is_dir() else [bag]
-    if not files:
-        raise FileNotFoundError(f"no .mcap file in {str(bag)!r}")
-    out: dict[str, list] = defaultdict(list)
-    for f in files:
-        for m in read_ros2_messages(str(f), topics=list(topics) if topics else None):
-            out[m.channel.topic].append(m.ros_msg)
-    return out
-
-
 def _tilt(q_wxyz: np.ndarray) -> float:
     _, x, y, _ = q_wxyz
     return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
@@ -115,7 +96,7 @@ def summarize(bag: Path, model_kind: str | None = None) -> WalkSummary:
         contract.RPPP_COMMAND.name,
         contract.DIAGNOSTICS.name,
     }
-    msgs = read_bag_messages(bag, wanted)
+    msgs = read_decoded(bag, wanted)
     s = WalkSummary()
     odom = msgs.get(contract.ODOM.name, [])
     if not odom:
