@@ -4,3 +4,27 @@ The paper (section II) turns recorded marker positions into the time laws of
 the 25 joints by inverse kinematics; DESIGN section 1 item 5 adds the schedule
 (positioning, launching, two established cycles, stopping, standing).
 """
+
+from __future__ import annotations
+
+from robian_sim.gait.schedule import GaitLaws, Stage, model_laws, normative_gait
+
+__all__ = ["GaitLaws", "Stage", "gait_from_recording", "load_gait", "model_laws", "normative_gait"]
+
+
+def gait_from_recording(path, markerset=None, model: str = "human25", **kw) -> GaitLaws:
+    """Gait laws from a marker recording (.trc/.c3d) through IK (see gait.recording)."""
+    from robian_sim.gait.recording import gait_from_recording as _g
+
+    return _g(path, markerset=markerset, model=model, **kw)
+
+
+def load_gait(source: str = "normative", model: str = "human25", **kw) -> GaitLaws:
+    """The gait laws of a source: "normative" (built in) or a .trc/.c3d path.
+
+    model: "human25" (25 laws) or "robian16" (12 leg laws). Other keywords go to
+    normative_gait / gait_from_recording (period, stand_s, markerset, ...).
+    """
+    if source in ("normative", "", None):
+        return normative_gait(model=model, **kw)
+    return gait_from_recording(source, model=model, **kw)

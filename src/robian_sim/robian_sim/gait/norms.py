@@ -1,0 +1,86 @@
+"""Published normal ranges of adult sagittal gait angles, and the features to check.
+
+The ranges are the normal adult bands of
+
+- Perry J., Burnfield J.M. (2010). Gait Analysis: Normal and Pathological
+  Function, 2nd ed., SLACK, chapters 4-6 (ankle: 5 deg plantarflexion in
+  loading response, 10 deg dorsiflexion in terminal stance, 15-20 deg
+  plantarflexion at toe-off; knee: 5 deg at initial contact, 15-20 deg in
+  loading response, 60 deg in initial swing; hip: 30 deg flexion at initial
+  contact, 10-20 deg apparent hyperextension in terminal stance); and
+- Kadaba M.P., Ramakrishnan H.K., Wootten M.E. (1990). Measurement of lower
+  extremity kinematics during level walking. J Orthop Res 8(3), 383-392
+  (40 adults; their mean +/- 2 SD bands are about +/- 8-10 deg around the
+  Perry values, which sets the widths below).
+
+Knee bands are the ones the issue states (55-70 deg swing peak, 10-25 deg in
+loading response), which lie within those sources' mean +/- 2 SD.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: feature -> (low, high) [deg], anatomical angles (flexion/dorsiflexion positive),
+#: hip relative to the pelvis as measured (before any upright-pelvis offset).
+ADULT_RANGES_DEG: dict[str, tuple[float, float]] = {
+    "knee_swing_peak": (55.0, 70.0),
+    "knee_loading_response": (10.0, 25.0),
+    "hip_flexion_peak": (20.0, 45.0),
+    "hip_extension_peak": (-25.0, 0.0),  # most extended value (negative = extension)
+    "ankle_plantarflexion_peak": (5.0, 30.0),
+    "ankle_dorsiflexion_peak": (0.0, 20.0),
+}
+
+
+def sagittal_features(
+    phase: np.ndarray, hip_flex: np.ndarray, knee_flex: np.ndarray, ankle_dorsi: np.ndarray
+) -> dict[str, float]:
+    """Features of one cycle (phase 0 = the limb's heel strike) [deg].
+
+    phase: (N,) in [0, 1); angles (N,) [deg], anatomical signs. Windows (Perry &
+    Burnfield 2010 phase boundaries): loading response 0-20 %, stance 10-50 %,
+    pre/initial swing 50-80 %, swing 50-100 %.
+    """
+    ph = np.asarray(phase)
+    lr = ph < 0.20
+    sw = ph >= 0.50
+    st = (ph >= 0.10) & (ph < 0.50)
+    ps = (ph >= 0.50) & (ph < 0.80)
+    return {
+        "knee_swing_peak": float(np.max(knee_flex[sw])),
+        "knee_loading_response": float(np.max(knee_flex[lr])),
+        "hip_flexion_peak": float(np.max(hip_flex)),
+        "hip_extension_peak": float(np.min(hip_flex)),
+        "ankle_plantarflexion_peak": float(-np.min(ankle_dorsi[ps])),
+        "ankle_dorsiflexion_peak": float(np.max(ankle_dorsi[st])),
+    }
+
+
+def out_of_range(features: dict[str, float]) -> dict[str, tuple[float, tuple[float, float]]]:
+    """The features outside ADULT_RANGES_DEG: name -> (value, (low, high))."""
+    return {
+        k: (v, ADULT_RANGES_DEG[k])
+        for k, v in features.items()
+        if not ADULT_RANGES_DEG[k][0] <= v <= ADULT_RANGES_DEG[k][1]
+    }
+
+
+def law_features(laws, side: str = "right", n: int = 400) -> dict[str, float]:
+    """Sagittal features of a GaitLaws' periodic cycle for one leg [deg].
+
+    The hip is reported against the pelvis as measured: the upright-pelvis
+    offset the laws carry (meta "pelvis_tilt_offset" [rad]) is added back.
+    """
+    names = list(laws.joint_names)
+    T = laws.period
+    j = names.index(f"{side}_knee_pitch")
+    sh = float(laws.shift[j])
+    ph = np.arange(n) / n
+    t = laws.cycle_start + (ph - sh) * T
+    q, _, _ = laws.cycle(t)
+    off = float(laws.meta.get("pelvis_tilt_offset", 0.0))
+    hip = -np.degrees(q[:, names.index(f"{side}_hip_pitch")] - off)
+    knee = np.degrees(q[:, j])
+    ankle = -np.degrees(q[:, names.index(f"{side}_ankle_pitch")])
+    return sagittal_features(ph, hip, knee, ankle)
