@@ -21,8 +21,10 @@ Mass and inertia (all explicit, no density):
 * Iy (Table I) is read as the inertia about the vertical axis, at q = 0, of the links that
   rotate with q1 (C2, C3, C4, C5): C1 never rotates, so no inertia of C1 can appear in the
   q1 equation. Each slider gets the inertia of a solid cube of side SLIDER_CUBE_SIDE
-  (m s^2 / 6 about every axis); C2 gets the remainder Iy - sum(slider Izz) about its
-  vertical axis. Every rotating link's inertia tensor is axisymmetric about the vertical
+  (m s^2 / 6 about every axis, rounded to 6 significant digits so that the exported XML
+  keeps it exactly); C2 gets the remainder Iy - sum(slider Izz) about its vertical axis
+  (exact to 6 digits for Table I: 0.295 - 0.008192 = 0.286808 kg m^2). Every rotating
+  link's inertia tensor is axisymmetric about the vertical
   axis (Ixx = Iyy), so a rotation about z creates no gyroscopic moment, and the
   mechanism's rotating inertia is exactly Iy + m3 q2^2 + m5 q4^2: the same number the
   equations of robian_gse.rppp use.
@@ -37,7 +39,6 @@ robian_gse.rppp for the sign used at the interfaces).
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 from typing import Any
@@ -53,9 +54,10 @@ SLIDER_CUBE_SIDE = 0.08
 #: Names of the force/torque sensors at the embedding site.
 SENSOR_FORCE = "embedding_force"
 SENSOR_TORQUE = "embedding_torque"
-#: Yaw range [rad]: the paper gives no limit for q1; +/- pi/2 is ample for walking
-#: (the paper's Fig. 8 shows a few degrees) and keeps the cables of a prototype sane.
-YAW_RANGE = math.pi / 2
+#: Yaw range [rad]: the paper gives no limit for q1; +/- 1.5 rad (86 deg) is ample for
+#: walking (the paper's Fig. 8 shows a few degrees). A round number, because MuJoCo's XML
+#: writer rounds (pi / 2 came back as 1.5708).
+YAW_RANGE = 1.5
 
 
 @dataclass(frozen=True)
@@ -118,9 +120,16 @@ def rppp_actuators(data: dict[str, Any] | None = None) -> RpppActuators:
     return RpppActuators(**values)
 
 
+def _sig6(x: float) -> float:
+    # MuJoCo's XML writer keeps 6 significant digits: values that already have no more
+    # survive `robian model export` exactly, so the exported model keeps Iy's split.
+    return float(f"{x:.6g}")
+
+
 def slider_izz(mass: float) -> float:
-    """Inertia [kg m^2] of a slider of mass [kg] about any axis (solid cube, SLIDER_CUBE_SIDE)."""
-    return mass * SLIDER_CUBE_SIDE**2 / 6.0
+    """Inertia [kg m^2] of a slider of mass [kg] about any axis (solid cube, SLIDER_CUBE_SIDE,
+    rounded to 6 significant digits)."""
+    return _sig6(mass * SLIDER_CUBE_SIDE**2 / 6.0)
 
 
 def platform_izz(params: RpppParams) -> float:
@@ -131,7 +140,7 @@ def platform_izz(params: RpppParams) -> float:
             f"Iy = {params.Iy} kg m^2 is smaller than the sliders' own inertia "
             f"{params.Iy - rest:.4g} kg m^2 (cube side {SLIDER_CUBE_SIDE} m)"
         )
-    return rest
+    return _sig6(rest)
 
 
 def _body(parent: mujoco.MjsBody, name: str, pos, mass: float, inertia) -> mujoco.MjsBody:
