@@ -1,0 +1,59 @@
+"""`robian gait export` through the real dispatcher: CSV contents, plot, user errors."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from robian_msgs_py import contract
+from robian_msgs_py.cli import main
+from robian_sim.gait import normative_gait
+
+
+def _read(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def test_export_normative_human25_csv_and_plot(tmp_path):
+    out, png = tmp_path / "laws.csv", tmp_path / "laws.png"
+    assert main(["gait", "export", "--out", str(out), "--plot", str(png), "--rate", "100"]) == 0
+    header, data = _read(out)
+    assert header == ["time", *contract.HUMAN25_ACTUATED]
+    assert data.shape == (701, 26)
+    assert data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(7.0)
+    q, _, _ = normative_gait().evaluate(data[:, 0])
+    assert np.max(np.abs(data[:, 1:] - q)) < 1e-8  # radians, 9 significant digits
+    assert png.stat().st_size > 20_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_export_robian16_has_the_leg_laws_with_derivatives(tmp_path):
+    out = tmp_path / "r.csv"
+    assert main(["gait", "export", "--model", "robian16", "--out", str(out), "--derivatives"]) == 0
+    header, data = _read(out)
+    legs = list(contract.LEG_JOINTS)
+    assert header == ["time", *legs, *[f"{j}_vel" for j in legs], *[f"{j}_acc" for j in legs]]
+    assert data.shape == (3501, 37)
+    # 1.2 s period kept for Robian: the established cycles repeat every 1.2 s.
+    k = np.searchsorted(data[:, 0], 2.5)
+    assert np.allclose(data[k, 1:13], data[k + 600, 1:13], atol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["gait", "export"], "--out"),
+        (["gait", "export", "--out", "x.csv", "--source", "missing.trc"], "no such file"),
+        (["gait", "export", "--out", "x.csv", "--model", "robian99"], "invalid choice"),
+        (["gait", "export", "--out", "x.csv", "--period", "0.01"], "outside"),
+        (["gait"], "export or info"),
+    ],
+)
+def test_user_errors_are_one_line_exit_1(argv, msg, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip()
+    assert msg in err and "\n" not in err and "Traceback" not in err
