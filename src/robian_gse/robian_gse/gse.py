@@ -1,0 +1,399 @@
+"""The General State Equation of the RPPP (paper III.B-C), integrated online.
+
+X = [q1 q1' q2 q2' q3 q3' q4 q4'] (RPPP_JOINTS order, MuJoCo/ROS signs), U = [My, Fx, Fy,
+Fz] in the paper's axes, and X' = f(X, U) with f_{2i-1} = q_i', f_{2i} = g_i(q, q', U)
+(robian_gse.rppp.accelerations), plus an optional centring term (below).
+
+Integration (one step per control tick): classical RK4 over [t_{k-1}, t_k]. RK4 needs the
+input at the start, middle and end of the step; between samples it is reconstructed by
+the quadratic through the last three samples (t_{k-2}, t_{k-1}, t_k): causal (only samples
+already received, so tick k's output answers tick k's input with no delay) and third
+order. Measured on a known smooth gait-like motion (robian_gse.synthetic, 4.8 s, centring
+off), max |q - q_exact|: 2.7e-7 m at 500 Hz, 8.3e-6 m at 200 Hz. The simpler input
+holds are kept as options and are far worse: linear interpolation (first-order hold)
+2.2e-4 m at 500 Hz, because the trapezoidal rule it amounts to leaves a velocity offset
+of h^2/12 q'''(0) wherever the input starts with a kink (a motion starting from rest),
+which then drifts linearly; zero-order hold of the previous sample 7.4e-4 m. A gap in
+the stamps (missing messages) is bridged by several RK4 sub-steps of at most the nominal
+tick (the gap is counted).
+
+Equivalence is exact *at the samples*: the published q'' is g(X_k, U_k), so an RPPP that
+follows (q, q', q'') exerts exactly U_k whatever the integration error; the integration
+error only shows as q, q' being slightly off the exact laws.
+
+Drift. With a consistent start the GSE has no drift of its own: integrating the RPPP's
+horizontal force twice gives its masses' displacement, which follows the upper body's
+centre of mass. What drifts is a DC bias in the input: a mass mismatch dM turns the
+vertical equation into q3'' = dM g / m4 (DESIGN item 7). The answers, in order:
+
+1. the initial state is the upper body's at the start: q = q0 (default 0, the centred
+   strokes), q' = 0 (the run starts from rest), and with ``tare_weight`` the vertical
+   equation balances the first sample's vertical force instead of M g (the mismatch
+   Fy(0) - M g is reported as ``weight_mismatch_N``), so a mass mismatch of the models
+   makes no drift;
+2. a weak centring term on the joint positions, q_i'' += -2 zeta w_c q_i' - w_c^2 (q_i -
+   q0_i): a second-order high-pass with corner w_c. The published q'' includes the term,
+   so the RPPP's wrench differs from the input by m times it: an equivalence error of
+   about 2 zeta w_c / w at frequency w. Measured on the synthetic gait motion (normalised
+   RMS error of Fx, Fy, Fz, Mx, My, Mz): w_c = 0.03 rad/s (the default, time constant
+   1 / (zeta w_c) = 48 s, longer than a run) costs 0.36, 0.18, 0.36, 0.80, 0.55, 0.36 %;
+   0.1 rad/s costs 0.6 to 2.5 %; 0.3 rad/s 1.8 to 6.7 %. So centring only tames slow
+   velocity offsets over long replays; it cannot hold a DC force bias b inside a stroke s
+   unless w_c >= sqrt(b / (m s)), which costs far more than the 2 % budget: a bias must
+   be removed at its source (point 1);
+3. the strokes are hard limits: a position beyond its stroke is clamped, its outward
+   velocity and acceleration zeroed, and the event counted (``clamps``).
+
+Bad input: a sample with a NaN/inf component, or a force beyond ``force_bound`` or a
+moment beyond ``moment_bound``, is rejected and counted, and the last valid input is
+held (the tick is still integrated and answered, so lockstep never stalls); a stamp that
+does not increase is rejected with no output.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robian_gse.rppp import GRAVITY, accelerations
+from robian_msgs_py.axes import gse_input_from_ros
+from robian_msgs_py.contract import CONTROL_RATE_HZ
+from robian_sim.params import RpppParams
+from robian_sim.rppp_model import YAW_RANGE
+
+#: Input reconstructions between samples (see the module docstring).
+INTERPOLATIONS = ("quadratic", "linear", "hold")
+
+
+@dataclass(frozen=True)
+class GseConfig:
+    """Settings of the online GSE.
+
+    dt: nominal control tick [s]; centring_omega: corner w_c [rad/s] of the centring term
+    (0 disables it); centring_zeta: its damping ratio; centre_yaw: also centre q1;
+    force_bound [N] / moment_bound [N m]: larger |components| are rejected as absurd;
+    interpolation: "quadratic" (through the last three samples), "linear" (first-order
+    hold) or "hold" (zero-order hold of the previous sample); tare_weight: balance the
+    first sample's vertical force (see module doc);
+    max_substeps: most RK4 sub-steps used to bridge a gap in the stamps.
+    """
+
+    dt: float = 1.0 / CONTROL_RATE_HZ
+    centring_omega: float = 0.03
+    centring_zeta: float = 0.7
+    centre_yaw: bool = True
+    force_bound: float = 2000.0
+    moment_bound: float = 500.0
+    interpolation: str = "quadratic"
+    tare_weight: bool = True
+    max_substeps: int = 1000
+
+    def __post_init__(self) -> None:
+        checks = (
+            ("dt", self.dt, 1e-6, 1.0),
+            ("centring_omega", self.centring_omega, 0.0, 100.0),
+            ("centring_zeta", self.centring_zeta, 0.0, 10.0),
+            ("force_bound", self.force_bound, 1e-3, 1e7),
+            ("moment_bound", self.moment_bound, 1e-3, 1e7),
+            ("max_substeps", self.max_substeps, 1, 1e6),
+        )
+        for name, v, lo, hi in checks:
+            if not (lo <= v <= hi):
+                raise ValueError(f"GseConfig.{name} = {v} is outside [{lo}, {hi}]")
+        if self.interpolation not in INTERPOLATIONS:
+            raise ValueError(
+                f"GseConfig.interpolation = {self.interpolation!r}; allowed: {INTERPOLATIONS}"
+            )
+
+
+@dataclass
+class GseOutput:
+    """One tick's joint laws: stamp [ns], q [rad, m], qd, qdd in RPPP_JOINTS order."""
+
+    stamp_ns: int
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    input_valid: bool
+    clamped: bool
+
+
+@dataclass
+class GseCounters:
+    """Event counters of the online GSE (published on /diagnostics)."""
+
+    ticks: int = 0
+    rejected_nonfinite: int = 0
+    rejected_bound: int = 0
+    rejected_stamp: int = 0
+    missing_ticks: int = 0
+    clamps: int = 0
+    clamps_by_joint: list[int] = field(default_factory=lambda: [0, 0, 0, 0])
+
+    def as_dict(self) -> dict[str, int]:
+        """Flat dict for diagnostics."""
+        d = {k: v for k, v in self.__dict__.items() if k != "clamps_by_joint"}
+        d.update({f"clamps_q{i + 1}": n for i, n in enumerate(self.clamps_by_joint)})
+        return d
+
+
+def state_derivative(
+    x: np.ndarray,
+    u: np.ndarray,
+    params: RpppParams,
+    weight: float | None = None,
+    centring: tuple[float, float] = (0.0, 0.0),
+    q_ref: np.ndarray | None = None,
+    centre_mask: np.ndarray | None = None,
+) -> np.ndarray:
+    """f(X, U): X' for X = [q1 q1' ... q4 q4'] and U = [My Fx Fy Fz] (paper axes).
+
+    weight: static vertical force [N] (None: M g); centring: (w_c [rad/s], zeta);
+    q_ref: centring target (default 0); centre_mask: which joints are centred (default all).
+    """
+    q, qd = x[0::2], x[1::2]
+    qdd = accelerations(q, qd, u, params, weight=weight)
+    wc, zeta = centring
+    if wc > 0.0:
+        ref = np.zeros(4) if q_ref is None else q_ref
+        mask = np.ones(4) if centre_mask is None else centre_mask
+        qdd = qdd - mask * (2.0 * zeta * wc * qd + wc * wc * (q - ref))
+    out = np.empty(8)
+    out[0::2] = qd
+    out[1::2] = qdd
+    return out
+
+
+def _derivative_fast(
+    x: np.ndarray,
+    u: np.ndarray,
+    p: RpppParams,
+    weight: float,
+    wc: float,
+    zeta: float,
+    q_ref: np.ndarray,
+    mask: np.ndarray,
+) -> np.ndarray:
+    """state_derivative in plain floats (the same equations as robian_gse.rppp).
+
+    The online loop evaluates f five times per tick; on 8-element vectors numpy's per-call
+    overhead dominates, so this path is about ten times faster. test_gse checks it
+    against rppp.accelerations.
+    """
+    q1, d1, q2, d2, q3, d3, q4r, d4r = x.tolist()
+    my, fx, fy, fz = u.tolist()
+    # Paper convention: the lateral slider's q4 points right (q4_paper = -q4_ros).
+    q4, d4 = -q4r, -d4r
+    c, s = math.cos(q1), math.sin(q1)
+    a1 = (my - 2.0 * d1 * (p.m3 * q2 * d2 + p.m5 * q4 * d4)) / (
+        p.Iy + p.m3 * q2 * q2 + p.m5 * q4 * q4
+    )
+    D = q4 * a1 + 2.0 * d1 * d4
+    B = q2 * a1 + 2.0 * d1 * d2
+    a2 = q2 * d1 * d1 + (fx * c - fz * s - p.m5 * D) / p.m3
+    a3 = (fy - weight) / p.m4
+    a4 = -(q4 * d1 * d1 + (fx * s + fz * c + p.m3 * B) / p.m5)  # back to ROS sign
+    if wc > 0.0:
+        r = q_ref.tolist()
+        m = mask.tolist()
+        k1, k2 = 2.0 * zeta * wc, wc * wc
+        a1 -= m[0] * (k1 * d1 + k2 * (q1 - r[0]))
+        a2 -= m[1] * (k1 * d2 + k2 * (q2 - r[1]))
+        a3 -= m[2] * (k1 * d3 + k2 * (q3 - r[2]))
+        a4 -= m[3] * (k1 * d4r + k2 * (q4r - r[3]))
+    return np.array([d1, a1, d2, a2, d3, a3, d4r, a4])
+
+
+def rk4_step(
+    fun, x: np.ndarray, u0: np.ndarray, u1: np.ndarray, h: float, um: np.ndarray | None = None
+) -> np.ndarray:
+    """One classical RK4 step of x' = fun(x, u) over h [s].
+
+    u0, um, u1: the input at the start, middle and end of the step (um defaults to the
+    mean of u0 and u1, i.e. a linear input).
+    """
+    um = 0.5 * (u0 + u1) if um is None else um
+    k1 = fun(x, u0)
+    k2 = fun(x + 0.5 * h * k1, um)
+    k3 = fun(x + 0.5 * h * k2, um)
+    k4 = fun(x + h * k3, u1)
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+class Gse:
+    """The online GSE: one call of step() per /torso/wrench sample.
+
+    params: the RPPP (robian_sim.params.rppp_params, same file as the MuJoCo model);
+    config: GseConfig; q0: initial joint positions [rad, m] (default the centre).
+    """
+
+    def __init__(
+        self, params: RpppParams, config: GseConfig | None = None, q0: np.ndarray | None = None
+    ) -> None:
+        self.params = params
+        self.config = GseConfig() if config is None else config
+        self.q0 = np.zeros(4) if q0 is None else np.asarray(q0, dtype=float).copy()
+        if self.q0.shape != (4,):
+            raise ValueError(f"q0 must have 4 values, got shape {self.q0.shape}")
+        self.limits = np.array([YAW_RANGE, params.stroke_x, params.stroke_z, params.stroke_y])
+        if np.any(np.abs(self.q0) > self.limits):
+            raise ValueError(f"q0 = {self.q0.tolist()} is outside the strokes {self.limits}")
+        self.counters = GseCounters()
+        self.weight: float = params.total_mass * GRAVITY
+        self.weight_mismatch_N: float = 0.0
+        self.x: np.ndarray | None = None
+        self._u: np.ndarray | None = None  # last valid input (paper axes)
+        self._stamp: int | None = None
+        self._u_older: np.ndarray | None = None  # the sample before (quadratic input)
+        self._stamp_older: int | None = None
+        c = self.config
+        self._mask = np.array([1.0 if c.centre_yaw else 0.0, 1.0, 1.0, 1.0])
+
+    # ------------------------------------------------------------------
+    def _f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        c = self.config
+        return _derivative_fast(
+            x,
+            u,
+            self.params,
+            self.weight,
+            c.centring_omega,
+            c.centring_zeta,
+            self.q0,
+            self._mask,
+        )
+
+    def _validate(self, w: np.ndarray) -> bool:
+        if w.shape != (6,) or not np.all(np.isfinite(w)):
+            self.counters.rejected_nonfinite += 1
+            return False
+        if np.any(np.abs(w[:3]) > self.config.force_bound) or np.any(
+            np.abs(w[3:]) > self.config.moment_bound
+        ):
+            self.counters.rejected_bound += 1
+            return False
+        return True
+
+    def _clamp(self) -> np.ndarray:
+        """Clamp positions to the strokes; returns the mask of clamped joints."""
+        x = self.x
+        q, qd = x[0::2], x[1::2]
+        over = np.abs(q) > self.limits
+        if np.any(over):
+            side = np.sign(q)
+            q = np.where(over, side * self.limits, q)
+            qd = np.where(over & (qd * side > 0), 0.0, qd)
+            x[0::2], x[1::2] = q, qd
+            self.counters.clamps += 1
+            for i in np.flatnonzero(over):
+                self.counters.clamps_by_joint[i] += 1
+        # A joint resting on its stop with the law pushing outward is held there too.
+        at_stop = np.abs(q) >= self.limits
+        return at_stop
+
+    def _output(self, stamp_ns: int, valid: bool) -> GseOutput:
+        x = self.x
+        q, qd = x[0::2].copy(), x[1::2].copy()
+        qdd = self._f(x, self._u)[1::2]
+        at_stop = np.abs(q) >= self.limits
+        qdd = np.where(at_stop & (qdd * np.sign(q) > 0), 0.0, qdd)
+        return GseOutput(stamp_ns, q, qd, qdd, valid, bool(np.any(at_stop)))
+
+    # ------------------------------------------------------------------
+    def step(self, stamp_ns: int, wrench_ros: np.ndarray) -> GseOutput | None:
+        """Integrate up to stamp_ns [ns] with the /torso/wrench sample wrench_ros.
+
+        wrench_ros: [Fx Fy Fz Mx My Mz] REP-103 [N, N m] (lower limbs on the upper part).
+        Returns the joint laws at stamp_ns, or None if the stamp does not increase.
+        """
+        stamp_ns = int(stamp_ns)
+        if self._stamp is not None and stamp_ns <= self._stamp:
+            self.counters.rejected_stamp += 1
+            return None
+        w = np.asarray(wrench_ros, dtype=float).reshape(-1)
+        valid = self._validate(w)
+        if self.x is None:
+            return self._start(stamp_ns, w if valid else None)
+        u_new = gse_input_from_ros(w) if valid else self._u
+        h_total = (stamp_ns - self._stamp) * 1e-9
+        n = max(1, math.ceil(h_total / self.config.dt - 1e-9))
+        if n > 1:
+            self.counters.missing_ticks += n - 1
+        n = min(n, self.config.max_substeps)
+        h = h_total / n
+        t_prev = self._stamp
+        for i in range(n):
+            ta = t_prev + (stamp_ns - t_prev) * i / n
+            tb = t_prev + (stamp_ns - t_prev) * (i + 1) / n
+            ua = self._input_at(ta, u_new, stamp_ns)
+            ub = self._input_at(tb, u_new, stamp_ns)
+            um = self._input_at(0.5 * (ta + tb), u_new, stamp_ns)
+            self.x = rk4_step(self._f, self.x, ua, ub, h, um)
+            self._clamp()
+        self._u_older, self._stamp_older = self._u, self._stamp
+        self._u = u_new
+        self._stamp = stamp_ns
+        self.counters.ticks += 1
+        return self._output(stamp_ns, valid)
+
+    def _start(self, stamp_ns: int, w: np.ndarray | None) -> GseOutput:
+        """Initial state: q0 at rest; the weight from the first valid sample (tare)."""
+        self.x = np.zeros(8)
+        self.x[0::2] = self.q0
+        mg = self.params.total_mass * GRAVITY
+        if w is None:
+            # No valid first sample: start from the mechanism's own static state.
+            u = np.array([0.0, 0.0, mg, 0.0])
+        else:
+            u = gse_input_from_ros(w)
+        self.weight_mismatch_N = float(u[2] - mg)
+        self.weight = float(u[2]) if (self.config.tare_weight and w is not None) else mg
+        self._u = u
+        self._stamp = stamp_ns
+        self.counters.ticks += 1
+        return self._output(stamp_ns, w is not None)
+
+    def _input_at(self, t: float, u_new: np.ndarray, t_new: int) -> np.ndarray:
+        """The input at time t [ns] in [t_prev, t_new], reconstructed from the samples."""
+        mode = self.config.interpolation
+        t0, u0 = self._stamp, self._u
+        if mode == "hold":
+            return u0
+        if mode == "quadratic" and self._stamp_older is not None:
+            # Lagrange through the last three samples (causal: no future sample needed).
+            tm, um = self._stamp_older, self._u_older
+            lm = (t - t0) * (t - t_new) / ((tm - t0) * (tm - t_new))
+            l0 = (t - tm) * (t - t_new) / ((t0 - tm) * (t0 - t_new))
+            l1 = (t - tm) * (t - t0) / ((t_new - tm) * (t_new - t0))
+            return lm * um + l0 * u0 + l1 * u_new
+        # Linear (also the first step of "quadratic", when only two samples exist).
+        return u0 + (u_new - u0) * ((t - t0) / (t_new - t0))
+
+    @property
+    def stamp_ns(self) -> int | None:
+        """Stamp [ns] of the last tick integrated (None before the first sample)."""
+        return self._stamp
+
+
+def integrate_stream(
+    stamps_ns: np.ndarray,
+    wrenches_ros: np.ndarray,
+    params: RpppParams,
+    config: GseConfig | None = None,
+    q0: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, Gse]:
+    """Run the GSE over a whole stream offline (the same code as the node).
+
+    stamps_ns: (N,) [ns]; wrenches_ros: (N, 6) REP-103 [N, N m]. Returns (q, qd, qdd) of
+    shape (N, 4) (rows of rejected stamps are NaN) and the Gse (for its counters).
+    """
+    gse = Gse(params, config, q0)
+    n = len(stamps_ns)
+    out = np.full((3, n, 4), np.nan)
+    for k in range(n):
+        o = gse.step(int(stamps_ns[k]), wrenches_ros[k])
+        if o is not None:
+            out[0, k], out[1, k], out[2, k] = o.q, o.qd, o.qdd
+    return out[0], out[1], out[2], gse
