@@ -57,9 +57,33 @@ def _require(section: dict, key: str, where: str, lo: float, hi: float) -> float
     return float(v)
 
 
-#: section -> key -> allowed range. Other modules extend this table for their
-#: own sections (contact, feet, joint control, actuators).
+#: Rotary joints of the actuator table (both sides share a limit).
+ACTUATOR_KEYS = (
+    "hip_yaw",
+    "hip_roll",
+    "hip_pitch",
+    "knee_pitch",
+    "ankle_pitch",
+    "ankle_roll",
+    "lumbar_pitch",
+    "lumbar_roll",
+    "lumbar_yaw",
+    "thorax_pitch",
+    "neck_pitch",
+    "neck_roll",
+    "neck_yaw",
+    "shoulder_pitch",
+    "shoulder_roll",
+    "elbow_pitch",
+)
+#: The project's torque cap [N m per kg of body mass] for rotary joints.
+MAX_TORQUE_PER_KG = 2.0
+
+#: section -> key -> allowed range. Ranges say what is physical (no negative
+#: stiffness, friction at most 1, torque at most MAX_TORQUE_PER_KG).
 SCHEMA: dict[str, dict[str, tuple[float, float]]] = {
+    # Human-plausible body: from a small child to a heavy adult (the BMI is checked
+    # separately by robian_sim.models).
     "body": {"mass": (5.0, 200.0), "height": (0.5, 2.5)},
     "rppp": {
         "a": (0.0, 1.0),
@@ -71,6 +95,33 @@ SCHEMA: dict[str, dict[str, tuple[float, float]]] = {
         "stroke_z": (1e-3, 0.5),
         "stroke_y": (1e-3, 0.5),
     },
+    # Ranges as robian_sim.rppp_model._ACT_RANGES (which reads this section).
+    "rppp_actuators": {
+        "kp_yaw": (0.0, 1e5),
+        "kv_yaw": (0.0, 1e4),
+        "force_yaw": (1e-3, 1e4),
+        "kp_slide": (0.0, 1e6),
+        "kv_slide": (0.0, 1e5),
+        "force_slide": (1e-3, 1e5),
+    },
+    "contact": {
+        "stiffness": (1.0, 1e8),  # [N/m] per point
+        "damping": (0.0, 1e6),  # [N s/m] per point
+        "friction": (0.05, 1.0),
+        "impedance": (0.01, 0.99),
+        "impratio": (1.0, 1000.0),
+        "sphere_radius": (1e-3, 0.05),  # [m]
+    },
+    "feet": {
+        "toe_stiffness": (0.0, 1e4),  # [N m/rad]
+        "toe_damping": (0.0, 1e3),  # [N m s/rad]
+    },
+    "joint_control": {
+        f"{group}_{gain}": (0.0, 1e5)
+        for group in ("leg", "trunk", "neck", "arm")
+        for gain in ("kp", "kv")
+    },
+    "actuators": {k: (1e-3, MAX_TORQUE_PER_KG) for k in ACTUATOR_KEYS},
 }
 
 

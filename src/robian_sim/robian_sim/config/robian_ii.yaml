@@ -18,3 +18,67 @@ rppp:
   stroke_x: 0.10  # [m] +/- stroke of the forward slider
   stroke_z: 0.05  # [m] +/- stroke of the vertical slider
   stroke_y: 0.10  # [m] +/- stroke of the lateral slider
+
+# Servo gains of the RPPP joints (read by robian_sim.rppp_model.rppp_actuators; the
+# values and their reasons are rppp_model.DEFAULT_ACTUATORS'). Yaw in N m/rad,
+# N m s/rad, N m; sliders in N/m, N s/m, N.
+rppp_actuators:
+  kp_yaw: 300.0
+  kv_yaw: 15.0
+  force_yaw: 30.0
+  kp_slide: 5000.0
+  kv_slide: 150.0
+  force_slide: 300.0
+
+# Distributed foot/ground contact (paper section II, ref. [8]): 4 x 3 spheres per
+# sole (heel, midfoot, forefoot rows on the foot, one row on the toes), each a
+# linear spring-damper in the normal direction. The mapping of stiffness and damping
+# to MuJoCo's mass-normalised solref/solimp is robian_sim.models.contact.contact_solref.
+contact:
+  stiffness: 20000.0  # [N/m] per contact point (25 kg on 24 points: 0.51 mm static sinkage)
+  damping: 200.0      # [N s/m] per contact point
+  friction: 0.9       # sliding friction coefficient (<= 1; rubber sole on a hard floor)
+  impedance: 0.5      # MuJoCo solimp d (constant); see contact_solref for its meaning
+  impratio: 10.0      # MuJoCo frictional-to-normal impedance ratio (less tangential creep)
+  sphere_radius: 0.008  # [m] contact sphere radius (DESIGN 7.1 prototype)
+
+# Flexible feet: a passive sprung toe joint at the metatarsal heads.
+feet:
+  toe_stiffness: 40.0  # [N m/rad] (forefoot bending spring, design choice)
+  toe_damping: 0.5     # [N m s/rad]
+
+# Joint PD gains tau = Kp (q_d - q) + Kv (qd_d - qd), realised by MuJoCo position
+# actuators. Values hold for the body section above; a model of another mass m and
+# height h scales them by (m h) / (mass height), as gravity torques scale.
+# Legs: DESIGN 7.1 (kp 1000 worked, kp 400 sagged and fell). Trunk: the same, it carries
+# half the body. Neck and arms carry < 1 kg segments at 25 kg: softer servos, damping
+# ratio about 1 for their inertia.
+joint_control:
+  leg_kp: 1000.0    # [N m/rad]
+  leg_kv: 20.0      # [N m s/rad]
+  trunk_kp: 1000.0
+  trunk_kv: 20.0
+  neck_kp: 100.0
+  neck_kv: 2.0
+  arm_kp: 100.0
+  arm_kv: 2.0
+
+# Torque limits of the rotary joint servos, [N m] per kg of body mass (at most 2 N m/kg,
+# i.e. 50 N m at 25 kg, the project's cap; DESIGN 7.1). Both sides share a value.
+actuators:
+  hip_yaw: 1.0
+  hip_roll: 2.0
+  hip_pitch: 2.0
+  knee_pitch: 2.0
+  ankle_pitch: 2.0
+  ankle_roll: 1.5
+  lumbar_pitch: 2.0
+  lumbar_roll: 2.0
+  lumbar_yaw: 1.0
+  thorax_pitch: 2.0
+  neck_pitch: 0.4
+  neck_roll: 0.4
+  neck_yaw: 0.2
+  shoulder_pitch: 0.6
+  shoulder_roll: 0.6
+  elbow_pitch: 0.4

@@ -41,10 +41,11 @@ WINTER_HIP_WIDTH = 0.191
 #: Inter-ASIS distance as a fraction of H (assumption, see module docstring).
 ASIS_WIDTH_FRAC = 0.14
 #: Bell et al. (1990): hip joint centres 36 % of the inter-ASIS distance lateral of
-#: the ASIS midpoint, i.e. 0.72 x inter-ASIS apart; 30 % distal and 14 % posterior.
+#: the ASIS midpoint (14 % medial of each ASIS), i.e. 0.72 x inter-ASIS apart; 30 %
+#: distal and 22 % posterior of the ASIS midpoint.
 BELL_LATERAL = 0.36
 BELL_DISTAL = 0.30
-BELL_POSTERIOR = 0.14
+BELL_POSTERIOR = 0.22
 
 #: Segments stacked from the sole to the vertex (de Leva 1996 Table 4 rows).
 VERTICAL_CHAIN = ("shank", "thigh", "lower_trunk", "middle_trunk", "upper_trunk", "head")

@@ -1,0 +1,671 @@
+"""The MjSpec builder of the four models (issue 4), generated from data.
+
+Masses, centres of mass and inertias are de Leva's (1996, Table 4, male; see
+robian_sim.anthropometry), set explicitly on every body (``explicitinertial``), so
+the segment mass fractions are the table's exactly; geoms carry no mass. Shapes
+follow the Hanavan (1964) model (E. P. Hanavan, "A mathematical model of the human
+body", AMRL-TR-64-102, Wright-Patterson AFB): an ellipsoid head, boxes for the
+elliptical-cylinder trunk pieces, capsules for the frustum limbs, a sphere hand
+and box feet; they are visual only (no contact), except the foot contact spheres.
+
+Principal axes of every segment are the body axes in the neutral standing pose
+(x forward, y left, z up). De Leva's "sagittal" radius of gyration is taken about
+the antero-posterior axis (x), "transverse" about the medio-lateral axis (y) and
+"longitudinal" about the segment's long axis (z; x for the foot, whose long axis
+is horizontal; its sagittal radius is then about y and its transverse about z).
+The table does not say it in so many words; the two transverse radii differ by a
+few per cent for the limbs, more for the trunk.
+
+Joint ranges are normal adult active ranges of motion of the AAOS (American
+Academy of Orthopaedic Surgeons, 1965, "Joint motion: method of measuring and
+recording", normal averages, also Greene and Heckman 1994), converted to the
+REP-103 joint signs of robian_msgs_py.contract; the thoracolumbar range is split
+between the lumbar joints and the thorax joint (an assumption, the table gives
+the spine as a whole).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from robian_msgs_py import contract
+from robian_sim.anthropometry import DE_LEVA_MALE
+from robian_sim.models import contact as contact_mod
+from robian_sim.models.geometry import (
+    MTP_FROM_HEEL,
+    TOE_MASS_FRACTION,
+    BodyDims,
+    _defaults,
+    body_dims,
+)
+from robian_sim.models.landmarks import (
+    HEAD_HEIGHT_FRAC,
+    head_centre_z,
+    landmark_sites,
+    shoulder_z,
+    toe_joint_z,
+)
+from robian_sim.params import ParameterError, rppp_params
+
+KINDS = ("human25", "robian16", "upper_body", "rppp")
+#: Name of the floating base joint (a free joint on the pelvis).
+FREE_JOINT = "floating_base"
+#: Plausible body-mass index range [kg/m^2] for a human-shaped body (a sanity bound:
+#: WHO's severe thinness starts below 16, class III obesity above 40).
+BMI_RANGE = (10.0, 60.0)
+#: Contact grid of each sole: rows along the foot, as fractions of the foot length
+#: from the heel (heel, midfoot, forefoot on the foot body; toes on the toe body),
+#: three columns across (medial edge, centre, lateral edge).
+CONTACT_ROWS = (0.06, 0.38, 0.66, 0.92)
+CONTACT_COLUMNS = (-1.0, 0.0, 1.0)
+SENSOR_FORCE = "embedding_force"
+SENSOR_TORQUE = "embedding_torque"
+
+_D = math.pi / 180.0
+#: Joint ranges [deg] in REP-103 signs for the LEFT side (right: roll and yaw
+#: mirrored). AAOS (1965) normal averages: hip flexion 120, extension 30, abduction
+#: 45, adduction 30, rotation 45/45; knee flexion 135, hyperextension 10; ankle
+#: dorsiflexion 20, plantarflexion 50, inversion 35, eversion 15; first MTP
+#: extension 70, flexion 45; thoracolumbar flexion 80, extension 25, lateral bending
+#: 35, rotation 45 (lumbar 60/20, thorax 20/5); cervical flexion 45, extension 45,
+#: lateral bending 45, rotation 60; shoulder flexion 180, extension 60, abduction
+#: 180, adduction 30 (across the body); elbow flexion 150 (5 hyperextension).
+JOINT_RANGES_DEG: dict[str, tuple[float, float]] = {
+    "hip_yaw": (-45.0, 45.0),  # + = external rotation (left)
+    "hip_roll": (-30.0, 45.0),  # + = abduction (left)
+    "hip_pitch": (-120.0, 30.0),  # - = flexion
+    "knee_pitch": (-10.0, 135.0),  # + = flexion
+    "ankle_pitch": (-20.0, 50.0),  # + = plantarflexion
+    "ankle_roll": (-35.0, 15.0),  # + = eversion (left), - = inversion
+    "toe_pitch": (-70.0, 45.0),  # - = extension (toes up)
+    "lumbar_pitch": (-20.0, 60.0),  # + = flexion (trunk forward)
+    "lumbar_roll": (-35.0, 35.0),
+    "lumbar_yaw": (-45.0, 45.0),
+    "thorax_pitch": (-5.0, 20.0),
+    "neck_pitch": (-45.0, 45.0),  # + = flexion
+    "neck_roll": (-45.0, 45.0),
+    "neck_yaw": (-60.0, 60.0),
+    "shoulder_pitch": (-180.0, 60.0),  # - = flexion (arm forward)
+    "shoulder_roll": (-30.0, 180.0),  # + = abduction (left)
+    "elbow_pitch": (-150.0, 5.0),  # - = flexion
+}
+_MIRRORED = ("roll", "yaw")
+
+#: Joint groups of the PD gains (parameter file section joint_control).
+GAIN_GROUP = {
+    **{j: "leg" for j in contract.LEG_JOINTS},
+    **{j: "trunk" for j in ("lumbar_pitch", "lumbar_roll", "lumbar_yaw", "thorax_pitch")},
+    **{j: "neck" for j in ("neck_pitch", "neck_roll", "neck_yaw")},
+    **{
+        f"{s}_{j}": "arm"
+        for s in contract.SIDES
+        for j in ("shoulder_pitch", "shoulder_roll", "elbow_pitch")
+    },
+}
+
+_VIS_RGBA = {
+    "skin": [0.85, 0.7, 0.6, 1.0],
+    "trunk": [0.3, 0.45, 0.7, 1.0],
+    "leg": [0.35, 0.35, 0.4, 1.0],
+    "foot": [0.2, 0.2, 0.2, 1.0],
+}
+
+
+# ----------------------------------------------------------------- inertia
+def check_inertia(name: str, mass: float, inertia: np.ndarray) -> None:
+    """Raise ParameterError unless mass > 0 and the principal inertia is physical.
+
+    inertia: principal moments [kg m^2]; each must be > 0 and obey the triangle
+    inequality (I1 + I2 >= I3), i.e. the tensor is positive definite and realisable.
+    """
+    i = np.asarray(inertia, dtype=float)
+    if not (np.isfinite(mass) and mass > 0):
+        raise ParameterError(f"{name}: mass = {mass} kg must be > 0")
+    if i.shape != (3,) or not np.all(np.isfinite(i)) or np.any(i <= 0):
+        raise ParameterError(f"{name}: inertia {i.tolist()} kg m^2 is not positive definite")
+    s = i.sum()
+    if np.any(2.0 * i > s * (1.0 + 1e-9)):
+        raise ParameterError(
+            f"{name}: inertia {i.tolist()} kg m^2 violates the triangle inequality "
+            "(each principal moment must be <= the sum of the other two)"
+        )
+
+
+def segment_inertia(name: str, mass: float, length: float, long_axis: str = "z") -> np.ndarray:
+    """Principal moments [kg m^2] (about x, y, z) of a de Leva segment of mass [kg].
+
+    length: segment length [m]; long_axis: "z" (limbs, trunk, head) or "x" (foot).
+    """
+    s = DE_LEVA_MALE[name]
+    r_sag, r_tr, r_long = (
+        (p / 100.0 * length) ** 2 * mass
+        for p in (s.r_sagittal_pct, s.r_transverse_pct, s.r_longitudinal_pct)
+    )
+    return np.array([r_long, r_sag, r_tr] if long_axis == "x" else [r_sag, r_tr, r_long])
+
+
+def _inertial(body: mujoco.MjsBody, name: str, mass: float, ipos, inertia) -> None:
+    check_inertia(name, mass, inertia)
+    body.mass = float(mass)
+    body.ipos = [float(v) for v in ipos]
+    body.inertia = [float(v) for v in inertia]
+    body.explicitinertial = True
+
+
+def _visual(body, gtype, size, pos=(0, 0, 0), rgba="skin", fromto=None) -> None:
+    g = body.add_geom()
+    g.type = gtype
+    g.size = list(size) + [0.0] * (3 - len(size))
+    if fromto is not None:
+        g.fromto = list(fromto)
+    else:
+        g.pos = list(pos)
+    g.contype = 0
+    g.conaffinity = 0
+    g.mass = 0.0
+    g.group = 1
+    g.rgba = _VIS_RGBA[rgba]
+
+
+def _joint(body, name: str, axis, kind=mujoco.mjtJoint.mjJNT_HINGE) -> mujoco.MjsJoint:
+    j = body.add_joint()
+    j.name = name
+    j.type = kind
+    j.axis = list(axis)
+    key = name.split("_", 1)[1] if name.split("_", 1)[0] in contract.SIDES else name
+    lo, hi = JOINT_RANGES_DEG[key]
+    if name.startswith("right_") and key.endswith(_MIRRORED):
+        lo, hi = -hi, -lo
+    j.range = [lo * _D, hi * _D]
+    j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+    return j
+
+
+_AXES = {"pitch": (0, 1, 0), "roll": (1, 0, 0), "yaw": (0, 0, 1)}
+
+
+def _axis(joint: str) -> tuple[int, int, int]:
+    return _AXES[joint.rsplit("_", 1)[1]]
+
+
+# ------------------------------------------------------------------ bodies
+def _add_pelvis(parent, d: BodyDims, mass: float, z0: float, floating: bool):
+    pelvis = parent.add_body()
+    pelvis.name = "pelvis"
+    pelvis.pos = [0.0, 0.0, z0]
+    if floating:
+        j = pelvis.add_joint()
+        j.name = FREE_JOINT
+        j.type = mujoco.mjtJoint.mjJNT_FREE
+    m = DE_LEVA_MALE["lower_trunk"].mass_pct / 100.0 * mass
+    _inertial(pelvis, "pelvis", m, (0, 0, 0), segment_inertia("lower_trunk", m, d.lower_trunk))
+    # The body origin is the down-torso CoM (the embedding point): omphalion above it
+    # at 61.15 % of the LPT length, mid-hip below at 38.85 %.
+    top = d.lower_trunk - d.lpt_com_above_hips
+    bottom = -d.lpt_com_above_hips
+    _visual(
+        pelvis,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        (d.trunk_depth / 2, d.hip_width / 2, (top - bottom) / 2),
+        pos=(0, 0, (top + bottom) / 2),
+        rgba="trunk",
+    )
+    imu = pelvis.add_site()
+    imu.name = "imu"
+    imu.pos = [0.0, 0.0, 0.0]
+    return pelvis
+
+
+def _add_leg(pelvis, side: str, d: BodyDims, mass: float, data: dict[str, Any]) -> None:
+    sgn = 1.0 if side == "left" else -1.0
+    hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll = contract.leg_joints(side)
+    thigh = pelvis.add_body()
+    thigh.name = f"{side}_thigh"
+    thigh.pos = [0.0, sgn * d.hip_spacing / 2, -d.lpt_com_above_hips]
+    for jn in (hip_yaw, hip_roll, hip_pitch):
+        _joint(thigh, jn, _axis(jn))
+    m = DE_LEVA_MALE["thigh"].mass_pct / 100.0 * mass
+    c = DE_LEVA_MALE["thigh"].com_pct / 100.0 * d.thigh
+    _inertial(thigh, thigh.name, m, (0, 0, -c), segment_inertia("thigh", m, d.thigh))
+    _visual(
+        thigh,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        (d.r_thigh * 0.8,),
+        fromto=(0, 0, -d.r_thigh * 0.5, 0, 0, -d.thigh + d.r_shank),
+        rgba="leg",
+    )
+
+    shank = thigh.add_body()
+    shank.name = f"{side}_shank"
+    shank.pos = [0.0, 0.0, -d.thigh]
+    _joint(shank, knee, _axis(knee))
+    m = DE_LEVA_MALE["shank"].mass_pct / 100.0 * mass
+    c = DE_LEVA_MALE["shank"].com_pct / 100.0 * d.shank
+    _inertial(shank, shank.name, m, (0, 0, -c), segment_inertia("shank", m, d.shank))
+    _visual(
+        shank,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        (d.r_shank * 0.8,),
+        fromto=(0, 0, 0, 0, 0, -d.shank + d.r_shank * 0.5),
+        rgba="leg",
+    )
+
+    # Foot: origin at the ankle axes; the toe body (10 % of the foot's mass, an
+    # assumption) hinges at the metatarsal heads; the rear part's CoM is placed so
+    # that the whole foot's CoM is de Leva's (44.15 % of heel-toe from the heel).
+    foot = shank.add_body()
+    foot.name = f"{side}_foot"
+    foot.pos = [0.0, 0.0, -d.shank]
+    for jn in (ankle_pitch, ankle_roll):
+        _joint(foot, jn, _axis(jn))
+    lf, ha, w = d.foot_length, d.ankle_height, d.foot_width
+    mf = DE_LEVA_MALE["foot"].mass_pct / 100.0 * mass
+    mt = TOE_MASS_FRACTION * mf
+    mr = mf - mt
+    toe_len = (1.0 - MTP_FROM_HEEL) * lf
+    toe_com_from_heel = MTP_FROM_HEEL * lf + toe_len / 2
+    com_from_heel = DE_LEVA_MALE["foot"].com_pct / 100.0 * lf
+    rear_com = (com_from_heel * mf - toe_com_from_heel * mt) / mr
+    _inertial(
+        foot,
+        foot.name,
+        mr,
+        (rear_com - d.ankle_x, 0.0, -ha / 2),
+        segment_inertia("foot", mr, lf, long_axis="x"),
+    )
+    rear_len = MTP_FROM_HEEL * lf
+    _visual(
+        foot,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        (rear_len / 2, w / 2, ha / 2),
+        pos=(rear_len / 2 - d.ankle_x, 0, -ha / 2),
+        rgba="foot",
+    )
+    sole = foot.add_site()
+    sole.name = f"{side}_foot_sole"
+    sole.pos = [0.5 * lf - d.ankle_x, 0.0, -ha]
+
+    toes = foot.add_body()
+    toes.name = f"{side}_toes"
+    tz = toe_joint_z(d)
+    toes.pos = [d.mtp_x, 0.0, tz]
+    tj = _joint(toes, f"{side}_toe_pitch", (0, 1, 0))
+    feet = data["feet"]
+    tj.stiffness = [float(feet["toe_stiffness"]), 0.0, 0.0]
+    tj.damping = [float(feet["toe_damping"]), 0.0, 0.0]
+    tj.springref = 0.0
+    toe_h = ha + tz  # toe body height above the sole
+    it = mt / 12.0 * np.array([w**2 + toe_h**2, toe_len**2 + toe_h**2, toe_len**2 + w**2])
+    _inertial(toes, toes.name, mt, (toe_len / 2, 0.0, -toe_h / 2), it)
+    _visual(
+        toes,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        (toe_len / 2, w / 2, toe_h / 2),
+        pos=(toe_len / 2, 0, -toe_h / 2),
+        rgba="foot",
+    )
+
+    # Contact spheres: bottoms on the sole plane.
+    r = float(data["contact"]["sphere_radius"])
+    for i, fx in enumerate(CONTACT_ROWS):
+        x_heel = fx * lf
+        on_toes = x_heel > MTP_FROM_HEEL * lf
+        body = toes if on_toes else foot
+        for k, cy in enumerate(CONTACT_COLUMNS):
+            g = body.add_geom()
+            g.name = f"{side}_contact_{i}{k}"
+            g.type = mujoco.mjtGeom.mjGEOM_SPHERE
+            g.size = [r, 0.0, 0.0]
+            x = x_heel - d.ankle_x - (d.mtp_x if on_toes else 0.0)
+            z = -ha + r - (tz if on_toes else 0.0)
+            g.pos = [x, cy * (w / 2 - r), z]
+            g.contype = 1
+            g.conaffinity = 0
+            g.condim = 3
+            g.mass = 0.0
+            g.group = 0
+            g.friction = [float(data["contact"]["friction"]), 0.005, 0.0001]
+            g.solmix = 1.0
+            g.rgba = [0.9, 0.3, 0.1, 1.0]
+
+
+def _add_upper(pelvis, d: BodyDims, mass: float) -> None:
+    """The 13-DOF upper part on a massless, jointless carrier at the embedding point.
+
+    The carrier ``upper_base`` is welded to the pelvis at its origin (the down-torso
+    CoM), so a force/torque sensor on it measures the pelvis-upper part interaction
+    exactly at the embedding point, whatever the lumbar joints do.
+    """
+    base = pelvis.add_body()
+    base.name = "upper_base"
+    base.mass = 0.0
+    base.inertia = [0.0, 0.0, 0.0]
+    base.explicitinertial = True
+    _embedding_sensors_site(base)
+
+    def seg_mass(n: str) -> float:
+        return DE_LEVA_MALE[n].mass_pct / 100.0 * mass
+
+    def com_up(n: str, length: float) -> float:
+        # trunk pieces and head: CoM % from the cranial endpoint; origin caudal.
+        return (1.0 - DE_LEVA_MALE[n].com_pct / 100.0) * length
+
+    mid = base.add_body()
+    mid.name = "middle_trunk"
+    mid.pos = [0.0, 0.0, d.lower_trunk - d.lpt_com_above_hips]
+    for jn in ("lumbar_pitch", "lumbar_roll", "lumbar_yaw"):
+        _joint(mid, jn, _axis(jn))
+    m = seg_mass("middle_trunk")
+    _inertial(
+        mid,
+        "middle_trunk",
+        m,
+        (0, 0, com_up("middle_trunk", d.middle_trunk)),
+        segment_inertia("middle_trunk", m, d.middle_trunk),
+    )
+    _visual(
+        mid,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        (d.trunk_depth / 2 * 0.95, d.chest_width * 0.45, d.middle_trunk / 2),
+        pos=(0, 0, d.middle_trunk / 2),
+        rgba="trunk",
+    )
+
+    up = mid.add_body()
+    up.name = "upper_trunk"
+    up.pos = [0.0, 0.0, d.middle_trunk]
+    _joint(up, "thorax_pitch", _axis("thorax_pitch"))
+    m = seg_mass("upper_trunk")
+    _inertial(
+        up,
+        "upper_trunk",
+        m,
+        (0, 0, com_up("upper_trunk", d.upper_trunk)),
+        segment_inertia("upper_trunk", m, d.upper_trunk),
+    )
+    _visual(
+        up,
+        mujoco.mjtGeom.mjGEOM_BOX,
+        (d.trunk_depth / 2, d.chest_width / 2, d.upper_trunk / 2),
+        pos=(0, 0, d.upper_trunk / 2),
+        rgba="trunk",
+    )
+
+    head = up.add_body()
+    head.name = "head"
+    head.pos = [0.0, 0.0, d.upper_trunk]
+    for jn in ("neck_pitch", "neck_roll", "neck_yaw"):
+        _joint(head, jn, _axis(jn))
+    m = seg_mass("head")
+    _inertial(head, "head", m, (0, 0, com_up("head", d.head)), segment_inertia("head", m, d.head))
+    hc = HEAD_HEIGHT_FRAC * d.height / 2
+    _visual(
+        head,
+        mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+        (d.head_depth / 2, d.head_width / 2, hc),
+        pos=(0, 0, head_centre_z(d)),
+    )
+    neck_top = head_centre_z(d) - 0.5 * hc
+    _visual(
+        head,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        (d.head_width * 0.3,),
+        fromto=(0, 0, 0, 0, 0, neck_top),
+    )
+
+    for side in contract.SIDES:
+        sgn = 1.0 if side == "left" else -1.0
+        ua = up.add_body()
+        ua.name = f"{side}_upper_arm"
+        ua.pos = [0.0, sgn * d.shoulder_spacing / 2, shoulder_z(d)]
+        for jn in (f"{side}_shoulder_pitch", f"{side}_shoulder_roll"):
+            _joint(ua, jn, _axis(jn))
+        m = seg_mass("upper_arm")
+        c = DE_LEVA_MALE["upper_arm"].com_pct / 100.0 * d.upper_arm
+        _inertial(ua, ua.name, m, (0, 0, -c), segment_inertia("upper_arm", m, d.upper_arm))
+        _visual(
+            ua,
+            mujoco.mjtGeom.mjGEOM_CAPSULE,
+            (d.r_upper_arm * 0.8,),
+            fromto=(0, 0, 0, 0, 0, -d.upper_arm),
+        )
+        fa = ua.add_body()
+        fa.name = f"{side}_forearm"
+        fa.pos = [0.0, 0.0, -d.upper_arm]
+        _joint(fa, f"{side}_elbow_pitch", _axis("elbow_pitch"))
+        m = seg_mass("forearm")
+        c = DE_LEVA_MALE["forearm"].com_pct / 100.0 * d.forearm
+        _inertial(fa, fa.name, m, (0, 0, -c), segment_inertia("forearm", m, d.forearm))
+        _visual(
+            fa,
+            mujoco.mjtGeom.mjGEOM_CAPSULE,
+            (d.r_forearm * 0.8,),
+            fromto=(0, 0, 0, 0, 0, -d.forearm),
+        )
+        # The hand is fixed to the forearm (paper Fig. 1: 3 DOFs per arm).
+        hand = fa.add_body()
+        hand.name = f"{side}_hand"
+        hand.pos = [0.0, 0.0, -d.forearm]
+        m = seg_mass("hand")
+        c = DE_LEVA_MALE["hand"].com_pct / 100.0 * d.hand
+        _inertial(hand, hand.name, m, (0, 0, -c), segment_inertia("hand", m, d.hand))
+        _visual(hand, mujoco.mjtGeom.mjGEOM_SPHERE, (d.hand * 0.5,), pos=(0, 0, -c))
+
+
+def _embedding_sensors_site(body) -> None:
+    site = body.add_site()
+    site.name = contract.FRAME_EMBEDDING
+    site.pos = [0.0, 0.0, 0.0]
+    site.group = 3
+
+
+def _add_embedding_sensors(spec: mujoco.MjSpec) -> None:
+    for name, stype in (
+        (SENSOR_FORCE, mujoco.mjtSensor.mjSENS_FORCE),
+        (SENSOR_TORQUE, mujoco.mjtSensor.mjSENS_TORQUE),
+    ):
+        s = spec.add_sensor()
+        s.name = name
+        s.type = stype
+        s.objtype = mujoco.mjtObj.mjOBJ_SITE
+        s.objname = contract.FRAME_EMBEDDING
+
+
+def _add_landmarks(
+    spec: mujoco.MjSpec, d: BodyDims, lower_only: bool, skip_missing: bool = False
+) -> None:
+    for name, body, pos in landmark_sites(d, lower_only):
+        b = spec.body(body)
+        if b is None:
+            if skip_missing:  # upper_body: no legs
+                continue
+            raise RuntimeError(f"landmark {name}: no body {body!r} in the model")
+        s = b.add_site()
+        s.name = name
+        s.pos = list(pos)
+        s.size = [0.006 * d.height, 0.0, 0.0]
+        s.group = 4 if name.startswith("lm_") else 5
+        s.rgba = [0.1, 0.8, 0.1, 1.0] if name.startswith("lm_") else [0.9, 0.9, 0.1, 1.0]
+
+
+def _add_actuators(
+    spec: mujoco.MjSpec, joints: tuple[str, ...], mass: float, height: float, data: dict
+) -> None:
+    """Position servos (PD) on joints; gains scaled by (m h)/(m0 h0) from the file's body."""
+    jc, lim = data["joint_control"], data["actuators"]
+    scale = (mass * height) / (float(data["body"]["mass"]) * float(data["body"]["height"]))
+    for jn in joints:
+        group = GAIN_GROUP[jn]
+        key = jn.split("_", 1)[1] if jn.split("_", 1)[0] in contract.SIDES else jn
+        a = spec.add_actuator()
+        a.name = jn
+        a.target = jn
+        a.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        a.set_to_position(kp=jc[f"{group}_kp"] * scale, kv=jc[f"{group}_kv"] * scale)
+        a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        tmax = float(lim[key]) * mass
+        a.forcerange = [-tmax, tmax]
+        a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+
+
+def _options(spec: mujoco.MjSpec, data: dict) -> None:
+    spec.compiler.degree = False
+    spec.option.timestep = contract.PHYSICS_DT
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = float(data["contact"]["impratio"])
+    spec.option.gravity = [0.0, 0.0, -9.81]
+
+
+def _add_floor(spec: mujoco.MjSpec, data: dict) -> None:
+    g = spec.worldbody.add_geom()
+    g.name = "floor"
+    g.type = mujoco.mjtGeom.mjGEOM_PLANE
+    g.size = [10.0, 10.0, 0.05]
+    g.contype = 0
+    g.conaffinity = 1
+    # solmix 0: the contact takes the foot sphere's solref/solimp (contact_solref).
+    g.solmix = 0.0
+    g.friction = [float(data["contact"]["friction"]), 0.005, 0.0001]
+    g.rgba = [0.8, 0.8, 0.8, 1.0]
+
+
+def _map_contacts(spec: mujoco.MjSpec, data: dict) -> None:
+    """Set every foot sphere's solref/solimp from its body's inverse weight (one compile)."""
+    names = contact_geom_names(spec)
+    if not names:
+        return
+    m = _compile(spec)
+    c = data["contact"]
+    for n in names:
+        gid = m.geom(n).id
+        w = float(m.body_invweight0[m.geom_bodyid[gid], 0])
+        solref, solimp = contact_mod.contact_solref(
+            float(c["stiffness"]), float(c["damping"]), w, float(c["impedance"]), m.opt.timestep
+        )
+        g = spec.geom(n)
+        g.solref = solref
+        g.solimp = solimp
+
+
+def contact_geom_names(spec: mujoco.MjSpec) -> list[str]:
+    """Names of the foot contact spheres of a spec ("<side>_contact_<row><column>")."""
+    return [g.name for g in spec.geoms if "_contact_" in g.name]
+
+
+def _compile(spec: mujoco.MjSpec) -> mujoco.MjModel:
+    with warnings.catch_warnings():
+        # add_rppp attaches with an empty prefix; names stay unique (robian_sim.rppp_model).
+        warnings.simplefilter("ignore", UserWarning)
+        return spec.compile()
+
+
+def standing_z0(d: BodyDims) -> float:
+    """Pelvis origin height [m] with straight legs and the soles on the ground."""
+    return d.ankle_height + d.shank + d.thigh + d.lpt_com_above_hips
+
+
+def _check_body(mass: float, height: float) -> None:
+    bmi = mass / height**2
+    if not BMI_RANGE[0] <= bmi <= BMI_RANGE[1]:
+        raise ParameterError(
+            f"body.mass = {mass} kg and body.height = {height} m give a body-mass index of "
+            f"{bmi:.1f} kg/m^2, outside the human-plausible range {list(BMI_RANGE)}"
+        )
+
+
+def build_spec(
+    kind: str,
+    mass: float | None = None,
+    height: float | None = None,
+    params: dict[str, Any] | None = None,
+) -> mujoco.MjSpec:
+    """The MjSpec of a model, ready to compile.
+
+    kind: "human25" | "robian16" | "upper_body" | "rppp"; mass [kg], height [m]:
+    None for the parameter file's body section (25 kg, 1.10 m), e.g. 75 and 1.78 for
+    the paper's adult; params: a loaded parameter file (None: the default one).
+    Raises ParameterError for out-of-range values, ValueError for an unknown kind.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"model must be one of {KINDS}, got {kind!r}")
+    m, h, data = _defaults(mass, height, params)
+    _check_body(m, h)
+    d = body_dims(h)
+    if kind == "rppp":
+        from robian_sim.rppp_model import rppp_actuators, rppp_embedded_spec
+
+        spec = rppp_embedded_spec(rppp_params(data, body_mass=m), rppp_actuators(data))
+        _options(spec, data)
+        spec.modelname = "rppp"
+        return spec
+    spec = mujoco.MjSpec()
+    spec.modelname = kind
+    _options(spec, data)
+    z0 = standing_z0(d)
+    floating = kind != "upper_body"
+    pelvis = _add_pelvis(spec.worldbody, d, m, z0, floating)
+    if kind in ("human25", "robian16"):
+        _add_floor(spec, data)
+        for side in contract.SIDES:
+            _add_leg(pelvis, side, d, m, data)
+    if kind in ("human25", "upper_body"):
+        _add_upper(pelvis, d, m)
+        _add_embedding_sensors(spec)
+    else:  # robian16: the RPPP on the pelvis, its origin the embedding point
+        from robian_sim.rppp_model import add_rppp, rppp_actuators
+
+        add_rppp(pelvis, rppp_params(data, body_mass=m), actuators=rppp_actuators(data))
+    if kind == "upper_body":
+        _add_actuators(spec, contract.UPPER_JOINTS, m, h, data)
+    elif kind == "human25":
+        _add_actuators(spec, contract.HUMAN25_ACTUATED, m, h, data)
+    else:
+        _add_actuators(spec, contract.LEG_JOINTS, m, h, data)
+    _add_landmarks(spec, d, lower_only=kind == "robian16", skip_missing=kind == "upper_body")
+    _map_contacts(spec, data)
+    return spec
+
+
+def build_model(
+    kind: str,
+    mass: float | None = None,
+    height: float | None = None,
+    params: dict[str, Any] | None = None,
+) -> mujoco.MjModel:
+    """build_spec(...) compiled to an MjModel (same arguments)."""
+    return _compile(build_spec(kind, mass, height, params))
+
+
+def export_xml(
+    kind: str,
+    path: str,
+    mass: float | None = None,
+    height: float | None = None,
+    params: dict[str, Any] | None = None,
+) -> str:
+    """Write the model's MJCF to path (loadable by mujoco.MjModel.from_xml_path); returns it."""
+    spec = build_spec(kind, mass, height, params)
+    _compile(spec)
+    xml = spec.to_xml()
+    with open(path, "w") as f:
+        f.write(xml)
+    return xml
+
+
+def standing_com_height(
+    kind: str,
+    mass: float | None = None,
+    height: float | None = None,
+    params: dict[str, Any] | None = None,
+) -> float:
+    """Whole-body CoM height [m] of a model standing straight (all joints 0) on the ground."""
+    model = build_model(kind, mass, height, params)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    return float(data.subtree_com[0][2])
