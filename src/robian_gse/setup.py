@@ -29,6 +29,7 @@ setup(
     entry_points={
         "console_scripts": [
             # executables: "<name> = <module>:main"
+            "gse_node = robian_gse.gse_node:main",
         ],
     },
 )

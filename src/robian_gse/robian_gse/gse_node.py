@@ -1,0 +1,232 @@
+"""gse_node: the GSE online (paper III.B-C), /torso/wrench in, /gse/joint_command out.
+
+A pure reaction to each message: every /torso/wrench sample is integrated as one tick
+(robian_gse.gse.Gse) and answered at once with one /gse/joint_command carrying q, q', q''
+of the RPPP joints and the input's stamp. So the node works unchanged in lockstep (the
+simulator waits for the command of tick k) and in real time (wall-clocked input); it
+never reads a clock to integrate, only the stamps.
+
+Health on /diagnostics (every ``diagnostics_every`` ticks, at once on a rejected input
+or when the run ends): ticks, rejected inputs (non-finite, beyond the bounds, stamps not
+increasing), missing ticks (gaps in the stamps), stroke clamps, the weight mismatch the
+tare absorbed, processing latency. If no input arrives for ``input_timeout`` s of wall
+time after the first, an input timeout is counted and reported (WARN).
+
+Parameters (all with defaults): params_file ("" = robian_sim's shipped file),
+control_rate [Hz], centring_omega [rad/s], centring_zeta, centre_yaw, force_bound [N],
+moment_bound [N m], interpolation, tare_weight, q0 [rad, m, m, m], diagnostics_every,
+input_timeout [s], exit_on_done (leave when /robian/run_state says done or aborted).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from robian_gse.gse import Gse, GseConfig
+from robian_msgs_py import contract
+from robian_msgs_py import convert as cv
+from robian_sim.params import load_params, rppp_params
+
+NODE_NAME = "gse_node"
+PARAMETERS = (
+    "params_file",
+    "control_rate",
+    "centring_omega",
+    "centring_zeta",
+    "centre_yaw",
+    "force_bound",
+    "moment_bound",
+    "interpolation",
+    "tare_weight",
+    "q0",
+    "diagnostics_every",
+    "input_timeout",
+    "exit_on_done",
+)
+
+
+class GseNode(Node):
+    """Answers each /torso/wrench sample with the RPPP joint laws of that tick."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        d = GseConfig()
+        self.declare_parameter("params_file", "")
+        self.declare_parameter("control_rate", contract.CONTROL_RATE_HZ)
+        self.declare_parameter("centring_omega", d.centring_omega)
+        self.declare_parameter("centring_zeta", d.centring_zeta)
+        self.declare_parameter("centre_yaw", d.centre_yaw)
+        self.declare_parameter("force_bound", d.force_bound)
+        self.declare_parameter("moment_bound", d.moment_bound)
+        self.declare_parameter("interpolation", d.interpolation)
+        self.declare_parameter("tare_weight", d.tare_weight)
+        self.declare_parameter("q0", [0.0, 0.0, 0.0, 0.0])
+        self.declare_parameter("diagnostics_every", 250)
+        self.declare_parameter("input_timeout", 2.0)
+        self.declare_parameter("exit_on_done", True)
+        p = {n: self.get_parameter(n).value for n in PARAMETERS}
+
+        rate = float(p["control_rate"])
+        if not 0.1 <= rate <= 1e5:
+            raise ValueError(f"control_rate = {rate} Hz is outside [0.1, 1e5]")
+        config = GseConfig(
+            dt=1.0 / rate,
+            centring_omega=float(p["centring_omega"]),
+            centring_zeta=float(p["centring_zeta"]),
+            centre_yaw=bool(p["centre_yaw"]),
+            force_bound=float(p["force_bound"]),
+            moment_bound=float(p["moment_bound"]),
+            interpolation=str(p["interpolation"]),
+            tare_weight=bool(p["tare_weight"]),
+        )
+        data = load_params(p["params_file"] or None)
+        self.params = rppp_params(data)
+        q0 = np.asarray(p["q0"], dtype=float)
+        if q0.shape != (4,):
+            raise ValueError(f"q0 must have 4 values (RPPP_JOINTS), got {p['q0']!r}")
+        self.gse = Gse(self.params, config, q0)
+        self.diag_every = int(p["diagnostics_every"])
+        if self.diag_every < 1:
+            raise ValueError(f"diagnostics_every = {self.diag_every} must be >= 1")
+        self.input_timeout = float(p["input_timeout"])
+        self.exit_on_done = bool(p["exit_on_done"])
+
+        self.finished = False
+        self.input_timeouts = 0
+        self._last_wall: float | None = None
+        self._timed_out = False
+        self._latency: list[float] = []
+        self._latency_max = 0.0
+        self._last_stamp = 0
+        self._rejections_reported = 0
+
+        self.pub_cmd = self.create_publisher(
+            contract.GSE_COMMAND.msg_class,
+            contract.GSE_COMMAND.name,
+            contract.GSE_COMMAND.qos.to_rclpy(),
+        )
+        self.pub_diag = self.create_publisher(
+            contract.DIAGNOSTICS.msg_class,
+            contract.DIAGNOSTICS.name,
+            contract.DIAGNOSTICS.qos.to_rclpy(),
+        )
+        self.create_subscription(
+            contract.TORSO_WRENCH.msg_class,
+            contract.TORSO_WRENCH.name,
+            self._on_wrench,
+            contract.TORSO_WRENCH.qos.to_rclpy(),
+        )
+        self.create_subscription(
+            contract.RUN_STATE.msg_class,
+            contract.RUN_STATE.name,
+            self._on_run_state,
+            contract.RUN_STATE.qos.to_rclpy(),
+        )
+        # Wall-clock watchdog (real time): a lockstep simulator that stalls shows up too.
+        self.create_timer(0.25, self._watchdog)
+        self.get_logger().info(
+            f"GSE ready: RPPP mass {self.params.total_mass:.4f} kg "
+            f"(m1+m2 = {self.params.m12:.4f} kg), {rate:g} Hz ticks, "
+            f"centring {config.centring_omega:g} rad/s, input {config.interpolation}"
+        )
+
+    # ------------------------------------------------------------------
+    def _rejected_total(self) -> int:
+        c = self.gse.counters
+        return c.rejected_nonfinite + c.rejected_bound + c.rejected_stamp
+
+    def _on_wrench(self, msg) -> None:
+        t0 = time.perf_counter()
+        self._last_wall = time.monotonic()
+        self._timed_out = False
+        stamp = cv.time_to_ns(msg.header.stamp)
+        out = self.gse.step(stamp, cv.wrench_array(msg))
+        if out is not None:
+            self.pub_cmd.publish(
+                cv.joint_trajectory_msg(stamp, contract.RPPP_JOINTS, out.q, out.qd, out.qdd)
+            )
+            self._last_stamp = stamp
+        lat = time.perf_counter() - t0
+        self._latency.append(lat)
+        self._latency_max = max(self._latency_max, lat)
+        if self._rejected_total() != self._rejections_reported:
+            self._rejections_reported = self._rejected_total()
+            self.publish_diagnostics(level=1, message="rejected input(s), last valid one held")
+        elif self.gse.counters.ticks % self.diag_every == 0:
+            self.publish_diagnostics()
+
+    def _on_run_state(self, msg) -> None:
+        if msg.data in contract.RUN_STATE_FINAL and self.exit_on_done:
+            self.publish_diagnostics(message=f"run {msg.data}")
+            self.finished = True
+
+    def _watchdog(self) -> None:
+        if self._last_wall is None or self._timed_out:
+            return
+        if time.monotonic() - self._last_wall > self.input_timeout:
+            self._timed_out = True
+            self.input_timeouts += 1
+            self.publish_diagnostics(
+                level=1, message=f"no /torso/wrench for {self.input_timeout:g} s"
+            )
+
+    def publish_diagnostics(self, level: int = 0, message: str = "") -> None:
+        """Publish the counters on /diagnostics (level 0 OK, 1 WARN)."""
+        c = self.gse.counters
+        values: dict[str, object] = dict(c.as_dict())
+        values["rejected_inputs"] = self._rejected_total()
+        values["input_timeouts"] = self.input_timeouts
+        values["weight_mismatch_N"] = f"{self.gse.weight_mismatch_N:.6g}"
+        lat = np.array(self._latency) * 1e6 if self._latency else np.zeros(1)
+        values["latency_p50_us"] = f"{np.percentile(lat, 50):.0f}"
+        values["latency_max_us"] = f"{self._latency_max * 1e6:.0f}"
+        self._latency.clear()
+        if level == 0 and (c.clamps or self._rejected_total() or self.input_timeouts):
+            level = 1
+        self.pub_diag.publish(
+            cv.diagnostic_msg(
+                self._last_stamp, NODE_NAME, values, level=level, message=message or "ok"
+            )
+        )
+
+
+def main(args: list[str] | None = None) -> int:
+    """Start gse_node; spin until the run is done (or Ctrl-C)."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = GseNode()
+        try:
+            from rclpy.experimental import EventsExecutor
+
+            executor = EventsExecutor()
+        except ImportError:  # older rclpy: the standard executor works, only slower
+            executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.finished:
+            executor.spin_once(timeout_sec=0.1)
+        # Let the last commands and diagnostics reach their subscribers before leaving.
+        node.pub_cmd.wait_for_all_acked(Duration(seconds=2.0))
+        node.pub_diag.wait_for_all_acked(Duration(seconds=2.0))
+    except KeyboardInterrupt:
+        pass
+    except (ValueError, KeyError) as exc:
+        print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
