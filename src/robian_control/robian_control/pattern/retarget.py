@@ -1,0 +1,524 @@
+"""The retargeted walking pattern: human gait timing -> footsteps -> ZMP reference ->
+CoM (full-horizon LQ on the cart-table model) -> pelvis (whole-body CoM correction)
+-> analytic leg IK -> 12 leg joint laws.
+
+Why: DESIGN section 7.1 found that human-like joint curves tracked by joint PD fall
+on a 25 kg / 1.10 m biped while a ZMP-consistent pattern walks; Boutin et al.
+(IROS 2010) and Nakaoka et al. (IJRR 2007) retarget human motion to humanoids the
+same way (timing and footsteps from the human, balance from a ZMP-consistent
+waist/CoM). Human-likeness is kept where the ZMP allows it: the CoM height is not a
+crouched constant but rises over each stance leg and dips in double support (as the
+human CoM does), bounded by a minimum knee flexion so the legs never reach the
+straight-knee singularity.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import BSpline, CubicSpline, make_lsq_spline
+from scipy.optimize import linprog
+
+from robian_control.pattern.com import G, cart_table_zmp, plan_com
+from robian_control.pattern.footsteps import (
+    DEFAULT_STAGES,
+    Footstep,
+    FootTrajectory,
+    WalkParams,
+    foot_trajectories,
+    hull_margin,
+    plan_footsteps,
+    rect_margin,
+    zmp_reference,
+)
+from robian_control.pattern.geometry import LegGeometry, PatternError, robian16_geometry
+from robian_control.pattern.ik import leg_ik, rot_y
+from robian_control.pattern.wholebody import LumpedCoM, MujocoCoM
+
+try:
+    from robian_msgs_py.contract import LEG_JOINTS
+except ImportError:  # pragma: no cover - the contract is part of this workspace
+    LEG_JOINTS = tuple(
+        f"{s}_{j}"
+        for s in ("left", "right")
+        for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee_pitch", "ankle_pitch", "ankle_roll")
+    )
+
+#: Index of each leg's sagittal joints in the 12-vector (contract.LEG_JOINTS order).
+SAGITTAL = {"hip_pitch": 2, "knee_pitch": 3, "ankle_pitch": 4}
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """Numerical choices of the planner.
+
+    dt: plan sample time [s] (Kajita ICRA 2003 used 5 ms); knee_min: least knee
+    flexion of either leg [rad] (keeps the IK away from the straight-knee
+    singularity; human mid-stance knee flexion is about 5-10 deg, Perry & Burnfield
+    2010, ch. 9); knee_max: largest stance knee flexion allowed [rad] (issue 8: 35 deg);
+    height_knot: knot spacing [s] of the pelvis-height spline; height_acc: bound on
+    its vertical acceleration [m/s^2] (limits the coupling into the cart-table ZMP;
+    the human CoM's vertical acceleration stays within about +/-0.3 g in walking,
+    Winter 2009, ch. 5 -- we take 0.2 g);
+    zmp_margin: required ZMP distance inside the sole in single support [m]
+    (hrpsys emergency check, DESIGN 7); com_tol: whole-body CoM tolerance [m].
+    """
+
+    dt: float = 0.005
+    knee_min: float = math.radians(10.0)
+    knee_max: float = math.radians(35.0)
+    height_knot: float = 0.05
+    height_acc: float = 2.0
+    zmp_margin: float = 0.020
+    com_tol: float = 0.005
+    iterations: int = 4
+
+
+@dataclass
+class RetargetedPattern:
+    """A walking pattern for the 12 leg joints of robian16 (contract.LEG_JOINTS order).
+
+    evaluate(t) gives (q, qd, qdd) [rad, rad/s, rad/s^2] from a C2 cubic spline
+    through the IK solutions on the plan grid (clamped: at rest at both ends), so
+    velocities are continuous everywhere and qd, qdd are the spline's exact
+    derivatives. Before the start and after the end the pattern holds still.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    pelvis: np.ndarray
+    com_plan: np.ndarray
+    com_actual: np.ndarray
+    zmp_ref_grid: np.ndarray
+    zmp_plan: np.ndarray
+    feet: dict[str, FootTrajectory]
+    footsteps: list[Footstep]
+    stages: tuple[tuple[str, float, float], ...]
+    params: WalkParams
+    geometry: LegGeometry
+    options: PlanOptions
+    report: dict[str, Any] = field(default_factory=dict)
+    joint_names: tuple[str, ...] = LEG_JOINTS
+
+    def __post_init__(self) -> None:
+        spl = CubicSpline(self.t, self.q, axis=0, bc_type="clamped")
+        self._c = np.ascontiguousarray(spl.c)  # (4, N-1, 12), highest power first
+        self._dt = float(self.t[1] - self.t[0])
+        self._spl = spl
+
+    @property
+    def t_end(self) -> float:
+        """Last time of the plan [s]."""
+        return float(self.t[-1])
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Leg joint laws at time t [s]: q [rad], qd [rad/s], qdd [rad/s^2], each (12,)."""
+        t0 = self.t[0]
+        if t <= t0 or t >= self.t[-1]:
+            z = np.zeros(12)
+            return (self.q[0] if t <= t0 else self.q[-1]).copy(), z, z.copy()
+        i = min(int((t - t0) / self._dt), len(self.t) - 2)
+        tau = t - self.t[i]
+        c3, c2, c1, c0 = self._c[:, i]
+        q = ((c3 * tau + c2) * tau + c1) * tau + c0
+        qd = (3.0 * c3 * tau + 2.0 * c2) * tau + c1
+        qdd = 6.0 * c3 * tau + 2.0 * c2
+        return q, qd, qdd
+
+    def evaluate_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Vectorised evaluate for times t (M,) [s]: three (M, 12) arrays."""
+        tt = np.clip(t, self.t[0], self.t[-1])
+        return self._spl(tt), self._spl(tt, 1), self._spl(tt, 2)
+
+    def _interp(self, arr: np.ndarray, t: float) -> np.ndarray:
+        return np.array([np.interp(t, self.t, arr[:, k]) for k in range(arr.shape[1])])
+
+    def zmp_ref(self, t: float) -> np.ndarray:
+        """Reference ZMP (x, y) [m] at time t [s]."""
+        return self._interp(self.zmp_ref_grid, t)
+
+    def com(self, t: float) -> np.ndarray:
+        """Planned whole-body CoM (x, y, z) [m] at time t [s]."""
+        return self._interp(self.com_plan, t)
+
+    def pelvis_position(self, t: float) -> np.ndarray:
+        """Planned pelvis origin (x, y, z) [m], pelvis upright, at time t [s]."""
+        return self._interp(self.pelvis, t)
+
+    def stage_at(self, t: float) -> str:
+        """Name of the schedule stage at time t [s]."""
+        for name, a, b in self.stages:
+            if a <= t < b:
+                return name
+        return self.stages[-1][0]
+
+
+# ---------------------------------------------------------------------------
+# Parameters from the human laws
+# ---------------------------------------------------------------------------
+def params_from_gait(gait: Any, geom: LegGeometry, base: WalkParams | None = None) -> WalkParams:
+    """WalkParams with the step timing of the human laws (period, double support).
+
+    Reads, when present, gait.period [s] and gait.double_support_fraction (share of the
+    whole cycle on both feet, two transfers per cycle). Robian's own double support is
+    kept at least at DESIGN 7.1's 20 % per step, which walked; the step length stays at
+    DESIGN 7.1's 0.25 m (a scaled human step, ~0.43 m, exceeds what the legs reach with
+    the stance knee at most 35 deg; see max_step_length).
+    """
+    p = base or WalkParams()
+    period = getattr(gait, "period", None)
+    if period is None:
+        period = getattr(gait, "gait_period", None)
+    if period is not None:
+        p = replace(p, step_time=float(period) / 2.0)
+    ds = getattr(gait, "double_support_fraction", None)
+    if ds is not None:
+        # Human double support per step = the cycle's share (two transfers per cycle).
+        p = replace(p, double_support=max(p.double_support, float(ds)))
+    return p
+
+
+def max_step_length(geom: LegGeometry, opts: PlanOptions) -> float:
+    """Longest foot-to-foot step [m] the legs reach with the stance knee <= knee_max.
+
+    In double support each leg spans half the step with the knee at least knee_min;
+    the pelvis then sits at most sqrt(L(knee_min)^2 - (step/2)^2) above the ankles,
+    and the stance leg under a pelvis that low bends by knee_for_distance of that.
+    """
+    reach = geom.hip_to_ankle(opts.knee_min)
+    low = geom.hip_to_ankle(opts.knee_max)
+    return 2.0 * math.sqrt(max(reach**2 - low**2, 0.0))
+
+
+def validate_params(params: WalkParams, geom: LegGeometry, opts: PlanOptions) -> None:
+    """Raise PatternError naming the limit when no ZMP-consistent plan can follow params."""
+    lim = max_step_length(geom, opts)
+    for name in ("step_length", "first_step_length"):
+        v = getattr(params, name)
+        if not 0.0 <= v <= lim:
+            raise PatternError(
+                f"{name} = {v:.3f} m is outside [0, {lim:.3f}] m: a longer step than "
+                f"{lim:.3f} m is beyond what the legs (thigh {geom.thigh} m, shank "
+                f"{geom.shank} m) reach with the stance knee at most "
+                f"{math.degrees(opts.knee_max):.0f} deg"
+            )
+    if not 0.3 <= params.step_time <= 1.5:
+        raise PatternError(f"step_time = {params.step_time} s is outside [0.3, 1.5] s")
+    if not 0.05 <= params.double_support <= 0.6:
+        raise PatternError(
+            f"double_support = {params.double_support} is outside [0.05, 0.6] of a step"
+        )
+    if not 0.005 <= params.clearance <= 0.15:
+        raise PatternError(f"clearance = {params.clearance} m is outside [0.005, 0.15] m")
+    if params.step_width is not None and not (geom.foot_width + 0.01 <= params.step_width <= 0.4):
+        raise PatternError(
+            f"step_width = {params.step_width} m is outside [{geom.foot_width + 0.01:.3f}, "
+            f"0.4] m (feet would overlap or the hips could not reach)"
+        )
+    if not 0 <= params.zmp_roll <= geom.foot_length / 2 - opts.zmp_margin:
+        raise PatternError(
+            f"zmp_roll = {params.zmp_roll} m is outside [0, "
+            f"{geom.foot_length / 2 - opts.zmp_margin:.3f}] m (sole half length minus margin)"
+        )
+
+
+# ---------------------------------------------------------------------------
+# Planner
+# ---------------------------------------------------------------------------
+def _pelvis_height(
+    t: np.ndarray,
+    pel_xy: np.ndarray,
+    feet: dict[str, FootTrajectory],
+    geom: LegGeometry,
+    opts: PlanOptions,
+) -> np.ndarray:
+    """Smooth pelvis height [m] as high as the legs allow with knee >= knee_min.
+
+    The upper bound at each sample is the lower of the two legs' reach (from the
+    current pelvis xy and the feet); the curve maximises the mean height under it
+    with bounded vertical acceleration.
+    """
+    reach = geom.hip_to_ankle(opts.knee_min)
+    bound = np.full(len(t), np.inf)
+    for side in ("left", "right"):
+        sign = 1.0 if side == "left" else -1.0
+        hx = pel_xy[:, 0] + geom.hip_offset_x
+        hy = pel_xy[:, 1] + sign * geom.hip_spacing / 2
+        a = feet[side].pos
+        rho2 = (hx - a[:, 0]) ** 2 + (hy - a[:, 1]) ** 2
+        zmax = a[:, 2] + np.sqrt(np.maximum(reach**2 - rho2, 1e-6)) + geom.hip_offset_z
+        bound = np.minimum(bound, zmax)
+    # The curve: a cubic B-spline (knots every height_knot seconds, so z'' is continuous)
+    # as high as possible on average (an LP, scipy HiGHS) under the bound, with
+    # |z''| <= height_acc and at rest at both ends.
+    n = len(t)
+    t_end = float(t[-1])
+    nk = max(4, int(round(t_end / opts.height_knot)))
+    inner = np.linspace(0.0, t_end, nk + 1)
+    knots = np.r_[[0.0] * 3, inner, [t_end] * 3]
+    nb = len(knots) - 4
+    basis = BSpline.design_matrix(np.clip(t, 0.0, t_end), knots, 3).toarray()
+    coef_eye = np.eye(nb)
+    dd = np.column_stack([BSpline(knots, coef_eye[j], 3).derivative(2)(t) for j in range(nb)])
+    ub = bound - 1e-4
+    a_ub = np.vstack([basis, dd, -dd])
+    b_ub = np.r_[ub, np.full(n, opts.height_acc), np.full(n, opts.height_acc)]
+    eq = np.zeros((4, nb))
+    eq[0, 0], eq[0, 1] = 1, -1
+    eq[1, 1], eq[1, 2] = 1, -1
+    eq[2, -1], eq[2, -2] = 1, -1
+    eq[3, -2], eq[3, -3] = 1, -1
+    res = linprog(
+        -basis.sum(axis=0),
+        A_ub=a_ub,
+        b_ub=b_ub,
+        A_eq=eq,
+        b_eq=np.zeros(4),
+        bounds=[(None, None)] * nb,
+        method="highs",
+    )
+    if not res.success:
+        raise PatternError(
+            f"no pelvis height curve stays under the legs' reach with |z''| <= "
+            f"{opts.height_acc} m/s^2: {res.message}"
+        )
+    return basis @ res.x
+
+
+def _smooth(t: np.ndarray, y: np.ndarray, knot: float) -> np.ndarray:
+    """Least-squares cubic spline of y(t) with knots every `knot` seconds, at rest at the ends."""
+    t_end = float(t[-1])
+    inner = np.linspace(0.0, t_end, max(4, int(round(t_end / knot))) + 1)
+    knots = np.r_[[0.0] * 3, inner, [t_end] * 3]
+    return make_lsq_spline(t, y, knots, k=3)(t)
+
+
+def _ik_all(geom: LegGeometry, pelvis: np.ndarray, feet: dict[str, FootTrajectory]) -> np.ndarray:
+    n = len(pelvis)
+    eye = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    ql = leg_ik(geom, "left", pelvis, eye, feet["left"].pos, rot_y(feet["left"].pitch))
+    qr = leg_ik(geom, "right", pelvis, eye, feet["right"].pos, rot_y(feet["right"].pitch))
+    return np.hstack([ql, qr])
+
+
+def default_com_model(geom: LegGeometry):
+    """MujocoCoM of robian_sim's robian16 if it can be built, else the LumpedCoM draft."""
+    try:
+        try:
+            from robian_sim.models import build_model  # type: ignore[attr-defined]
+        except ImportError:
+            from robian_sim.models.builder import build_model
+
+        return MujocoCoM(build_model("robian16"), LEG_JOINTS)
+    except Exception:  # noqa: BLE001 - any failure to build falls back to the draft model
+        return LumpedCoM(geom)
+
+
+def retarget(
+    gait: Any = None,
+    geometry: LegGeometry | None = None,
+    params: WalkParams | None = None,
+    com_model: Any = None,
+    options: PlanOptions | None = None,
+    stages: tuple[tuple[str, float, float], ...] = DEFAULT_STAGES,
+) -> RetargetedPattern:
+    """Build the retargeted walking pattern.
+
+    gait: human laws (robian_sim.gait.GaitLaws) giving the step timing, or None for
+    the normative defaults (1.2 s period, 20 % double support per step, DESIGN 7.1);
+    geometry: leg lengths (None: robian16's, else DESIGN 7.1's); params: walk
+    parameters overriding the ones taken from gait; com_model: object with
+    com(pelvis (N, 3), q (N, 12)) -> (N, 3) (None: MuJoCo robian16, else a lumped
+    draft); options: numerical choices. Raises PatternError (naming the limit) if the
+    steps or timing cannot be followed by a ZMP-consistent plan.
+    """
+    geom = geometry or robian16_geometry()
+    opts = options or PlanOptions()
+    if params is None:
+        params = params_from_gait(gait, geom) if gait is not None else WalkParams()
+    validate_params(params, geom, opts)
+    steps, start = plan_footsteps(params, geom, stages)
+    dt = opts.dt
+    t = np.round(np.arange(0.0, stages[-1][2] + dt / 2, dt), 9)
+    feet = foot_trajectories(t, steps, start, params, geom)
+    zref = zmp_reference(t, steps, start, params, geom, stages)
+    model = com_model if com_model is not None else default_com_model(geom)
+
+    n = len(t)
+    pelvis = np.zeros((n, 3))
+    pelvis[:, :2] = zref
+    pelvis[:, 2] = geom.hip_to_ankle(opts.knee_min) + geom.ankle_height + geom.hip_offset_z
+    c_xy = zref.copy()
+    z_plan = None
+    for _ in range(opts.iterations):
+        pelvis[:, 2] = _pelvis_height(t, pelvis[:, :2], feet, geom, opts)
+        q = _ik_all(geom, pelvis, feet)
+        com_act = model.com(pelvis, q)
+        # The planned CoM height: the robot's, smoothed (least-squares cubic spline,
+        # knots every height_knot) so the swinging legs' small jerks stay out of the LQ.
+        z_plan = _smooth(t, com_act[:, 2], opts.height_knot)
+        c_xy = plan_com(zref, z_plan, dt)
+        for _ in range(5):  # move the pelvis until the whole-body CoM is on the plan
+            pelvis[:, :2] += c_xy - com_act[:, :2]
+            q = _ik_all(geom, pelvis, feet)
+            com_act = model.com(pelvis, q)
+    com_plan = np.column_stack([c_xy, z_plan])
+    zmp_plan = cart_table_zmp(com_plan[:, :2], com_plan[:, 2], dt)
+    pat = RetargetedPattern(
+        t=t,
+        q=q,
+        pelvis=pelvis,
+        com_plan=com_plan,
+        com_actual=com_act,
+        zmp_ref_grid=zref,
+        zmp_plan=zmp_plan,
+        feet=feet,
+        footsteps=steps,
+        stages=tuple(stages),
+        params=params,
+        geometry=geom,
+        options=opts,
+    )
+    pat.report = pattern_report(pat)
+    _check(pat)
+    return pat
+
+
+# ---------------------------------------------------------------------------
+# Figures of merit
+# ---------------------------------------------------------------------------
+def support_phases(pat: RetargetedPattern) -> np.ndarray:
+    """Per sample: "left" / "right" (single support on that foot), "double", "transfer".
+
+    "double" is double stance in positioning/standing (and the held weight-shift
+    start); "transfer" is a double-support transition between steps.
+    """
+    cl, cr = pat.feet["left"].contact, pat.feet["right"].contact
+    al = np.isnan(pat.feet["left"].support[:, 0])  # in the air
+    ar = np.isnan(pat.feet["right"].support[:, 0])
+    out = np.where(cl & ar, "left", np.where(cr & al, "right", "transfer")).astype(object)
+    first_lift = min(f.t_lift for f in pat.footsteps)
+    last_land = max(f.t_land for f in pat.footsteps)
+    pos_end = pat.stages[0][2]
+    stop_end = [b for name, a, b in pat.stages if name == "stopping"][0]
+    both = cl & cr
+    out[both & ((pat.t <= pos_end) | (pat.t >= stop_end))] = "double"
+    # Weight shift and final settling are transitions too (the ZMP travels between feet).
+    out[both & (pat.t > pos_end) & (pat.t < first_lift)] = "transfer"
+    out[both & (pat.t > last_land) & (pat.t < stop_end)] = "transfer"
+    return out
+
+
+def zmp_margins(pat: RetargetedPattern, zmp: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """ZMP distance inside the support [m] per sample: "single" on the stance sole
+    (NaN elsewhere), "hull" inside the convex hull of both soles in contact."""
+    zmp = pat.zmp_plan if zmp is None else zmp
+    ph = support_phases(pat)
+    g = pat.geometry
+    single = np.full(len(pat.t), np.nan)
+    for side in ("left", "right"):
+        m = ph == side
+        single[m] = rect_margin(zmp[m], pat.feet[side].pos[m], g)
+    hull = np.full(len(pat.t), np.nan)
+    m = (ph == "double") | (ph == "transfer")
+    hull[m] = hull_margin(zmp[m], pat.feet, np.flatnonzero(m), g)
+    return {"single": single, "hull": hull, "phase": ph}
+
+
+def stance_knee(pat: RetargetedPattern, t0: float | None = None, t1: float | None = None):
+    """Largest knee flexion [rad] of a foot in contact between t0 and t1 [s] (the walk)."""
+    t0 = pat.stages[1][1] if t0 is None else t0
+    t1 = [b for name, a, b in pat.stages if name == "stopping"][0] if t1 is None else t1
+    w = (pat.t >= t0) & (pat.t <= t1)
+    k = -np.inf
+    for side, j in (("left", 3), ("right", 9)):
+        m = w & pat.feet[side].contact
+        k = max(k, float(np.max(pat.q[m, j])))
+    return k
+
+
+def pattern_report(pat: RetargetedPattern) -> dict[str, Any]:
+    """The plan's numbers: step lengths, CoM height range, ZMP margins, knee bend, CoM error."""
+    mg = zmp_margins(pat)
+    walk = (pat.t >= pat.stages[1][1]) & (pat.t <= pat.stages[3][2])
+    err = np.linalg.norm(pat.com_actual - pat.com_plan, axis=1)
+    xs = sorted({(f.side, f.x1) for f in pat.footsteps}, key=lambda s: s[1])
+    lengths = []
+    x_other = {"left": 0.0, "right": 0.0}
+    for f in pat.footsteps:
+        lengths.append(round(f.x1 - x_other["right" if f.side == "left" else "left"], 4))
+        x_other[f.side] = f.x1
+    del xs
+    return {
+        "step_lengths_m": lengths,
+        "distance_m": max(f.x1 for f in pat.footsteps),
+        "com_height_range_m": (
+            float(pat.com_plan[walk, 2].min()),
+            float(pat.com_plan[walk, 2].max()),
+        ),
+        "pelvis_height_range_m": (
+            float(pat.pelvis[walk, 2].min()),
+            float(pat.pelvis[walk, 2].max()),
+        ),
+        "zmp_margin_single_min_m": float(np.nanmin(mg["single"])),
+        "zmp_margin_hull_min_m": float(np.nanmin(mg["hull"])),
+        "zmp_ref_error_max_m": float(np.max(np.abs(pat.zmp_plan - pat.zmp_ref_grid))),
+        "stance_knee_max_deg": math.degrees(stance_knee(pat)),
+        "knee_min_deg": math.degrees(float(np.min(pat.q[:, [3, 9]]))),
+        "com_error_max_m": float(np.max(err)),
+        "com_lateral_sway_m": float(np.ptp(pat.com_plan[walk, 1]) / 2),
+    }
+
+
+def _check(pat: RetargetedPattern) -> None:
+    r, o = pat.report, pat.options
+    if r["zmp_margin_single_min_m"] < 0.0:
+        mg = zmp_margins(pat)["single"]
+        k = int(np.nanargmin(mg))
+        raise PatternError(
+            f"the plan's cart-table ZMP leaves the stance sole by "
+            f"{-r['zmp_margin_single_min_m'] * 1e3:.1f} mm at t = {pat.t[k]:.3f} s: steps of "
+            f"{pat.params.step_time} s with {pat.params.double_support:.0%} double support are "
+            f"too fast for a CoM at {r['com_height_range_m'][0]:.3f} m (pendulum time "
+            f"constant {math.sqrt(r['com_height_range_m'][0] / G):.3f} s)"
+        )
+    if r["com_error_max_m"] > o.com_tol:
+        raise PatternError(
+            f"the whole-body CoM correction left {r['com_error_max_m'] * 1e3:.1f} mm of error "
+            f"(tolerance {o.com_tol * 1e3:.1f} mm)"
+        )
+
+
+def human_likeness(pat: RetargetedPattern, gait: Any) -> dict[str, dict[str, float]]:
+    """Correlation and RMS difference [deg] of the sagittal hip, knee and ankle laws of
+    the pattern against the human laws, per established cycle and leg.
+
+    gait: object with evaluate(t) -> (q, qd, qdd) and joint_names (robian_sim.gait).
+    Keys: "cycle1/left_hip_pitch", ...; values {"corr": r, "rms_deg": d}.
+    """
+    names = list(gait.joint_names)
+    cyc0, cyc1 = [(a, b) for name, a, b in pat.stages if name == "cycles"][0]
+    period = 2.0 * pat.params.step_time
+    out: dict[str, dict[str, float]] = {}
+    k = 0
+    c = cyc0
+    while c + period <= cyc1 + 1e-9:
+        k += 1
+        tt = np.linspace(c, c + period, 241)
+        qr = pat.evaluate_many(tt)[0]
+        qh = np.array([np.asarray(gait.evaluate(float(x))[0]) for x in tt])
+        for side_i, side in enumerate(("left", "right")):
+            for jn, j in SAGITTAL.items():
+                name = f"{side}_{jn}"
+                a = qr[:, 6 * side_i + j]
+                b = qh[:, names.index(name)]
+                corr = float(np.corrcoef(a, b)[0, 1]) if np.std(a) > 0 and np.std(b) > 0 else 0.0
+                out[f"cycle{k}/{name}"] = {
+                    "corr": corr,
+                    "rms_deg": math.degrees(float(np.sqrt(np.mean((a - b) ** 2)))),
+                }
+        c += period
+    return out
