@@ -617,16 +617,14 @@ def build_spec(
     if kind in ("human25", "upper_body"):
         _add_upper(pelvis, d, m)
         _add_embedding_sensors(spec)
+        joints = contract.UPPER_JOINTS if kind == "upper_body" else contract.HUMAN25_ACTUATED
+        _add_actuators(spec, joints, m, h, data)
     else:  # robian16: the RPPP on the pelvis, its origin the embedding point
         from robian_sim.rppp_model import add_rppp, rppp_actuators
 
-        add_rppp(pelvis, rppp_params(data, body_mass=m), actuators=rppp_actuators(data))
-    if kind == "upper_body":
-        _add_actuators(spec, contract.UPPER_JOINTS, m, h, data)
-    elif kind == "human25":
-        _add_actuators(spec, contract.HUMAN25_ACTUATED, m, h, data)
-    else:
+        # Leg servos first, so that the actuators are in contract.ROBIAN16_ACTUATED order.
         _add_actuators(spec, contract.LEG_JOINTS, m, h, data)
+        add_rppp(pelvis, rppp_params(data, body_mass=m), actuators=rppp_actuators(data))
     _add_landmarks(spec, d, lower_only=kind == "robian16", skip_missing=kind == "upper_body")
     _map_contacts(spec, data)
     return spec
@@ -652,7 +650,10 @@ def export_xml(
     """Write the model's MJCF to path (loadable by mujoco.MjModel.from_xml_path); returns it."""
     spec = build_spec(kind, mass, height, params)
     _compile(spec)
-    xml = spec.to_xml()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # add_rppp's empty attach prefix
+        # MuJoCo's writer keeps 6 significant digits (a relative rounding <= 5e-6).
+        xml = spec.to_xml()
     with open(path, "w") as f:
         f.write(xml)
     return xml
