@@ -29,6 +29,7 @@ setup(
     entry_points={
         "console_scripts": [
             # executables: "<name> = <module>:main"
+            "demo_talker = robian_msgs_py.demo_talker:main",
         ],
     },
 )
