@@ -318,3 +318,46 @@ def test_leg_geometry_matches_the_model():
     assert g["shank"] == pytest.approx(0.2706, rel=0.03)
     with pytest.raises(TypeError):
         models.leg_geometry("robian16")
+
+
+def test_embedding_wrench_in_motion_is_newton_euler_of_the_upper_part():
+    """F = sum m_i (a_i - g), M = sum (c_i - p) x m_i (a_i - g) + I_i alpha_i + w_i x I_i w_i."""
+    up = models.build_model("upper_body")
+    d = mujoco.MjData(up)
+    rng = np.random.default_rng(7)
+    names = list(contract.UPPER_JOINTS)
+    models.set_pd_targets(up, d, names, rng.uniform(-0.4, 0.4, 13), rng.uniform(-2, 2, 13))
+    mujoco.mj_step(up, d, nstep=50)  # moving, accelerating
+    mujoco.mj_forward(up, d)
+    mujoco.mj_rnePostConstraint(up, d)
+    w = models.embedding_wrench(up, d)
+    p = d.site_xpos[up.site(contract.FRAME_EMBEDDING).id]
+    g = up.opt.gravity
+    base = up.body("upper_base").id
+    f = np.zeros(3)
+    mom = np.zeros(3)
+    acc = np.zeros(6)
+    vel = np.zeros(6)
+    for b in range(up.nbody):
+        if up.body_rootid[b] != up.body_rootid[base] or b == 0:
+            continue
+        anc = b
+        while anc not in (0, base):
+            anc = up.body_parentid[anc]
+        if anc != base or up.body_mass[b] == 0:
+            continue
+        mujoco.mj_objectAcceleration(up, d, mujoco.mjtObj.mjOBJ_BODY, b, acc, 0)
+        mujoco.mj_objectVelocity(up, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+        m = up.body_mass[b]
+        # MuJoCo's accelerations carry the gravity offset (the world accelerates at -g),
+        # so acc[3:] is already a_i - g.
+        fi = m * acc[3:]
+        r = d.ximat[b].reshape(3, 3)
+        inertia = r @ np.diag(up.body_inertia[b]) @ r.T
+        f += fi
+        mom += (
+            np.cross(d.xipos[b] - p, fi) + inertia @ acc[:3] + np.cross(vel[:3], inertia @ vel[:3])
+        )
+    assert np.linalg.norm(f - up.body_subtreemass[base] * -g) > 1.0  # really dynamic
+    np.testing.assert_allclose(w[:3], f, atol=1e-7)
+    np.testing.assert_allclose(w[3:], mom, atol=1e-7)

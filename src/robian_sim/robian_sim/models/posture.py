@@ -126,7 +126,7 @@ def _unactuated_dofs(model: mujoco.MjModel) -> np.ndarray:
 
 
 def static_equilibrium(
-    model: mujoco.MjModel, qpos: np.ndarray, iterations: int = 8
+    model: mujoco.MjModel, qpos: np.ndarray, iterations: int = 30
 ) -> tuple[np.ndarray, np.ndarray]:
     """(qpos, ctrl): the rest state near qpos that the servos hold without moving.
 
@@ -148,8 +148,10 @@ def static_equilibrium(
         return data.qfrc_inverse[free].copy()
 
     eps = 1e-7
+    r = residual(q)
     for _ in range(iterations):
-        r = residual(q)
+        if np.max(np.abs(r)) < 1e-9:
+            break
         jac = np.zeros((len(free), len(free)))
         for k, dof in enumerate(free):
             dq = np.zeros(model.nv)
@@ -158,14 +160,19 @@ def static_equilibrium(
             mujoco.mj_integratePos(model, qq, dq, 1.0)
             jac[:, k] = (residual(qq) - r) / eps
         step = np.linalg.lstsq(jac, -r, rcond=1e-9)[0]
-        # Contacts make the residual only piecewise smooth: limit each step (1 mm,
-        # 10 mrad) so that Newton cannot jump out of the contact region.
-        big = np.max(np.abs(step))
-        if big > 1e-3:
-            step *= 1e-3 / big
-        dq = np.zeros(model.nv)
-        dq[free] = step
-        mujoco.mj_integratePos(model, q, dq, 1.0)
+        # Contacts make the residual only piecewise smooth: backtrack until it shrinks.
+        for _ in range(20):
+            dq = np.zeros(model.nv)
+            dq[free] = step
+            qq = q.copy()
+            mujoco.mj_integratePos(model, qq, dq, 1.0)
+            rr = residual(qq)
+            if np.linalg.norm(rr) < np.linalg.norm(r):
+                break
+            step *= 0.5
+        else:
+            break  # no descent: the closest state found
+        q, r = qq, rr
     residual(q)
     ctrl = np.zeros(model.nu)
     for a in range(model.nu):
@@ -194,4 +201,4 @@ def standing_state(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     )
     weight = float(np.sum(model.body_mass)) * -model.opt.gravity[2]
     q[_qadr(model, FREE_JOINT) + 2] -= weight / k_sum
-    return static_equilibrium(model, q, iterations=20)
+    return static_equilibrium(model, q, iterations=30)
