@@ -42,7 +42,9 @@ class WalkParams:
     the hip spacing); clearance: swing-foot lift (0.05 m worked in DESIGN 7.1);
     swing_pitch: peak foot pitch in swing (toe down after lift-off, toe up before
     touch-down, human-like); zmp_roll: heel-to-toe travel of the ZMP reference
-    around the sole centre in single support (+/-); first_swing: "left"|"right".
+    around the sole centre in single support (+/-); first_swing: "left"|"right"
+    (the human laws of robian_sim.gait shift the weight onto the left foot and
+    swing the right one first).
     """
 
     step_time: float = 0.6
@@ -57,7 +59,7 @@ class WalkParams:
     pre_swing: float = 0.08
     toe_off_window: float = 0.4
     zmp_roll: float = 0.015
-    first_swing: str = "left"
+    first_swing: str = "right"
 
 
 @dataclass(frozen=True)

@@ -201,8 +201,8 @@ def validate_params(params: WalkParams, geom: LegGeometry, opts: PlanOptions) ->
         if not 0.0 <= v <= lim:
             raise PatternError(
                 f"{name} = {v:.3f} m is outside [0, {lim:.3f}] m: a longer step than "
-                f"{lim:.3f} m is beyond what the legs (thigh {geom.thigh} m, shank "
-                f"{geom.shank} m) reach with the stance knee at most "
+                f"{lim:.3f} m is beyond what the legs (thigh {geom.thigh:.4f} m, shank "
+                f"{geom.shank:.4f} m) reach with the stance knee at most "
                 f"{math.degrees(opts.knee_max):.0f} deg"
             )
     if not 0.3 <= params.step_time <= 1.5:
@@ -210,6 +210,13 @@ def validate_params(params: WalkParams, geom: LegGeometry, opts: PlanOptions) ->
     if not 0.05 <= params.double_support <= 0.6:
         raise PatternError(
             f"double_support = {params.double_support} is outside [0.05, 0.6] of a step"
+        )
+    t_ds = params.step_time * params.double_support
+    if not 0.0 <= params.pre_swing < t_ds:
+        raise PatternError(
+            f"pre_swing = {params.pre_swing} s must be in [0, {t_ds:.3f}) s: the heel can "
+            f"rise only while the other foot is on the ground (double support "
+            f"{params.double_support:.0%} of {params.step_time} s)"
         )
     if not 0.005 <= params.clearance <= 0.15:
         raise PatternError(f"clearance = {params.clearance} m is outside [0.005, 0.15] m")
@@ -340,6 +347,8 @@ def retarget(
     if params is None:
         params = params_from_gait(gait, geom) if gait is not None else WalkParams()
     validate_params(params, geom, opts)
+    if gait is not None and hasattr(gait, "stages"):
+        stages = tuple((st.name, float(st.t0), float(st.t1)) for st in gait.stages)
     steps, start = plan_footsteps(params, geom, stages)
     dt = opts.dt
     t = np.round(np.arange(0.0, stages[-1][2] + dt / 2, dt), 9)
@@ -360,7 +369,10 @@ def retarget(
         # The planned CoM height: the robot's, smoothed (least-squares cubic spline,
         # knots every height_knot) so the swinging legs' small jerks stay out of the LQ.
         z_plan = _smooth(t, com_act[:, 2], opts.height_knot)
-        c_xy = plan_com(zref, z_plan, dt)
+        try:
+            c_xy = plan_com(zref, z_plan, dt)
+        except ValueError as e:
+            raise PatternError(f"no cart-table CoM for steps of {params.step_time} s: {e}") from e
         for _ in range(5):  # move the pelvis until the whole-body CoM is on the plan
             pelvis[:, :2] += c_xy - com_act[:, :2]
             q = _ik_all(geom, pelvis, feet)
@@ -475,15 +487,23 @@ def pattern_report(pat: RetargetedPattern) -> dict[str, Any]:
 
 def _check(pat: RetargetedPattern) -> None:
     r, o = pat.report, pat.options
-    if r["zmp_margin_single_min_m"] < 0.0:
+    if r["zmp_margin_single_min_m"] < o.zmp_margin:
         mg = zmp_margins(pat)["single"]
         k = int(np.nanargmin(mg))
         raise PatternError(
-            f"the plan's cart-table ZMP leaves the stance sole by "
-            f"{-r['zmp_margin_single_min_m'] * 1e3:.1f} mm at t = {pat.t[k]:.3f} s: steps of "
+            f"the plan's cart-table ZMP comes within {r['zmp_margin_single_min_m'] * 1e3:.1f} mm "
+            f"of the stance sole's edge at t = {pat.t[k]:.3f} s (required: "
+            f"{o.zmp_margin * 1e3:.0f} mm inside): steps of "
             f"{pat.params.step_time} s with {pat.params.double_support:.0%} double support are "
             f"too fast for a CoM at {r['com_height_range_m'][0]:.3f} m (pendulum time "
             f"constant {math.sqrt(r['com_height_range_m'][0] / G):.3f} s)"
+        )
+    if r["stance_knee_max_deg"] > math.degrees(o.knee_max) + 1e-6:
+        raise PatternError(
+            f"the stance knee bends {r['stance_knee_max_deg']:.1f} deg, more than knee_max = "
+            f"{math.degrees(o.knee_max):.1f} deg: the CoM cannot rise fast enough between "
+            f"double supports of steps of {pat.params.step_time} s (raise knee_max or "
+            f"PlanOptions.height_acc, or lengthen the steps' time)"
         )
     if r["com_error_max_m"] > o.com_tol:
         raise PatternError(

@@ -1,0 +1,219 @@
+"""The retargeted walking pattern (issue 8): what it must show, on robian16 in MuJoCo.
+
+One pattern is built per module (about 2 s) from the built-in normative human gait
+and the real robian16 model; each test checks one requirement against quantities
+recomputed here (MuJoCo forward kinematics, the cart-table ZMP from the planned CoM,
+finite differences), not against the planner's own report.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from robian_control.pattern import (
+    PatternError,
+    PlanOptions,
+    WalkParams,
+    human_likeness,
+    plot_pattern,
+    retarget,
+)
+from robian_control.pattern.footsteps import rect_margin
+from robian_control.pattern.ik import rot_y
+from robian_control.pattern.retarget import support_phases
+from robian_msgs_py.contract import LEG_JOINTS
+from robian_sim.gait import load_gait
+from robian_sim.models.builder import build_model
+
+G = 9.80665
+
+
+@pytest.fixture(scope="module")
+def gait():
+    return load_gait("normative", model="robian16")
+
+
+@pytest.fixture(scope="module")
+def pattern(gait):
+    return retarget(gait=gait)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return build_model("robian16")
+
+
+def _put(model, data, pelvis, q):
+    """robian16 at an upright pelvis position and leg angles, everything else at qpos0."""
+    data.qpos[:] = model.qpos0
+    data.qpos[0:3] = pelvis
+    data.qpos[3:7] = (1, 0, 0, 0)
+    for name, v in zip(LEG_JOINTS, q, strict=True):
+        data.qpos[model.jnt_qposadr[model.joint(name).id]] = v
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+
+
+def test_footsteps_walk_far_enough(pattern):
+    # Issue 9 needs >= 1.0 m forward; DESIGN 7.1 walked a half step, 4 x 0.25 m, a closing step.
+    final = [pattern.feet[s].pos[-1, 0] for s in ("left", "right")]
+    assert min(final) >= 1.0
+    assert abs(final[0] - final[1]) < 1e-9  # the closing step sets the feet side by side
+    lifts = [f.t_lift for f in pattern.footsteps]
+    assert len(lifts) == 6 and all(np.diff(lifts) > 0.5)
+    # every step lands on the other foot's side line, feet apart by the hip spacing
+    assert np.allclose(
+        pattern.feet["left"].pos[:, 1] - pattern.feet["right"].pos[:, 1],
+        pattern.geometry.hip_spacing,
+    )
+
+
+def test_plan_zmp_inside_footprints(pattern):
+    # The plan's own ZMP: cart-table model from the planned CoM, recomputed here.
+    t, c = pattern.t, pattern.com_plan
+    dt = t[1] - t[0]
+    cdd = np.gradient(np.gradient(c, dt, axis=0), dt, axis=0)
+    zmp = c[:, :2] - c[:, 2:3] * cdd[:, :2] / (G + cdd[:, 2:3])
+    ph = support_phases(pattern)
+    worst = np.inf
+    for side in ("left", "right"):
+        m = ph == side
+        assert m.sum() > 100
+        worst = min(worst, rect_margin(zmp[m], pattern.feet[side].pos[m], pattern.geometry).min())
+    assert worst >= 0.020, f"ZMP only {worst * 1e3:.1f} mm inside the stance sole"
+    # Double stance (positioning, standing): inside the hull of both soles.
+    m = ph == "double"
+    g = pattern.geometry
+    cx = (pattern.feet["left"].pos[m, 0] + pattern.feet["right"].pos[m, 0]) / 2 + g.foot_center_x
+    assert np.all(np.abs(zmp[m, 0] - cx) < g.foot_length / 2 - 0.02)
+    assert np.all(np.abs(zmp[m, 1]) < g.hip_spacing / 2 + g.foot_width / 2 - 0.02)
+
+
+def test_ik_reproduces_planned_feet_in_mujoco(pattern, model):
+    # Forward kinematics of the real model at the joint laws vs the planned foot poses,
+    # on the plan grid and between its samples (the spline the player evaluates).
+    data = mujoco.MjData(model)
+    t = np.r_[pattern.t[::7], pattern.t[3:-1:11] + 0.5 * (pattern.t[1] - pattern.t[0])]
+    pos_err, ang_err = 0.0, 0.0
+    for tt in t:
+        q, _, _ = pattern.evaluate(float(tt))
+        pel = pattern.pelvis_position(float(tt))
+        _put(model, data, pel, q)
+        for side in ("left", "right"):
+            f = pattern.feet[side]
+            want_p = np.array([np.interp(tt, pattern.t, f.pos[:, k]) for k in range(3)])
+            want_r = rot_y(np.interp(tt, pattern.t, f.pitch))
+            bid = model.body(f"{side}_foot").id
+            pos_err = max(pos_err, np.linalg.norm(data.xpos[bid] - want_p))
+            rel = data.xmat[bid].reshape(3, 3).T @ want_r
+            ang_err = max(ang_err, math.acos(min(1.0, (np.trace(rel) - 1) / 2)))
+    assert pos_err < 1e-3, f"foot position error {pos_err * 1e3:.2f} mm"
+    assert math.degrees(ang_err) < 0.5, f"foot orientation error {math.degrees(ang_err):.2f} deg"
+
+
+def test_whole_body_com_follows_plan(pattern, model):
+    data = mujoco.MjData(model)
+    err = 0.0
+    for i in range(0, len(pattern.t), 5):
+        _put(model, data, pattern.pelvis[i], pattern.q[i])
+        com = data.subtree_com[model.body("pelvis").id]
+        err = max(err, np.linalg.norm(com - pattern.com_plan[i]))
+    assert err < 0.005, f"whole-body CoM {err * 1e3:.2f} mm off the plan"
+
+
+def test_stance_knee_and_varying_height(pattern):
+    walk = (pattern.t >= 1.2) & (pattern.t <= 6.0)
+    knee = -np.inf
+    for side, j in (("left", 3), ("right", 9)):
+        m = walk & pattern.feet[side].contact
+        knee = max(knee, pattern.q[m, j].max())
+    assert math.degrees(knee) <= 35.0
+    # human-like: the CoM height varies with the gait (not a crouched constant)
+    z = pattern.com_plan[(pattern.t >= 2.4) & (pattern.t <= 4.8), 2]
+    assert np.ptp(z) > 0.01
+    # and the knees never reach the straight-knee singularity
+    assert pattern.q[:, [3, 9]].min() > math.radians(5.0)
+
+
+def test_continuity_at_stage_boundaries(pattern):
+    eps = 1e-7
+    for name, a, b in pattern.stages:
+        for tb in (a, b):
+            if not 0.0 < tb < pattern.t_end:
+                continue
+            q0, qd0, _ = pattern.evaluate(tb - eps)
+            q1, qd1, _ = pattern.evaluate(tb + eps)
+            assert np.max(np.abs(q1 - q0)) < 1e-5, name
+            assert np.max(np.abs(qd1 - qd0)) < 1e-3, name
+    # qd and qdd are the derivatives of q (central differences at random times)
+    rng = np.random.default_rng(1)
+    h = 1e-5
+    for tt in rng.uniform(0.1, pattern.t_end - 0.1, 50):
+        qm, _, _ = pattern.evaluate(tt - h)
+        qp, _, _ = pattern.evaluate(tt + h)
+        _, qd, _ = pattern.evaluate(tt)
+        assert np.allclose((qp - qm) / (2 * h), qd, atol=1e-3)
+    # at rest at both ends, held beyond them
+    for tt in (0.0, pattern.t_end, pattern.t_end + 1.0):
+        _, qd, qdd = pattern.evaluate(tt)
+        assert np.allclose(qd, 0.0) and np.allclose(qdd, 0.0)
+    assert pattern.joint_names == LEG_JOINTS
+
+
+def test_swing_feet_touch_down_at_rest_and_clear_the_ground(pattern):
+    g = pattern.geometry
+    dt = pattern.t[1] - pattern.t[0]
+    for f in pattern.footsteps:
+        traj = pattern.feet[f.side]
+        k = int(round(f.t_land / dt))
+        # C2 touch-down: over the last 5 ms the foot moves well under 5 mm/s (a foot
+        # arriving at its mean swing speed of ~1 m/s would move 1000 times more)
+        assert np.linalg.norm(traj.pos[k] - traj.pos[k - 1]) / dt < 0.005
+        assert np.allclose(traj.pos[k : k + 3], traj.pos[k])
+        sw = (pattern.t > f.t_lift) & (pattern.t < f.t_land)
+        # the rear sole (heel to toe joint) stays above the ground in swing
+        sole = np.full(sw.sum(), np.inf)
+        for x in (g.foot_center_x - g.foot_length / 2, g.pivot_x):
+            z = (
+                traj.pos[sw, 2]
+                - x * np.sin(traj.pitch[sw])
+                - g.ankle_height * np.cos(traj.pitch[sw])
+            )
+            sole = np.minimum(sole, z)
+        assert sole.min() > -1e-4
+        # the sole's lowest point clears the ground by about the planned clearance
+        assert sole.max() >= 0.9 * pattern.params.clearance
+
+
+def test_human_likeness_reported_per_cycle(pattern, gait):
+    hl = human_likeness(pattern, gait)
+    assert {k.split("/")[0] for k in hl} == {"cycle1", "cycle2"}
+    for side in ("left", "right"):
+        for c in ("cycle1", "cycle2"):
+            # the sagittal hip law keeps the human's shape
+            assert hl[f"{c}/{side}_hip_pitch"]["corr"] > 0.7
+            assert hl[f"{c}/{side}_knee_pitch"]["corr"] > 0.2
+            assert all(np.isfinite(v["rms_deg"]) for v in hl.values())
+
+
+def test_bad_input_names_the_limit():
+    with pytest.raises(PatternError, match=r"step_length = 0\.500 m .*reach"):
+        retarget(params=WalkParams(step_length=0.5))
+    with pytest.raises(PatternError, match="required: 20 mm inside"):
+        retarget(params=WalkParams(step_time=0.4, pre_swing=0.03))
+    with pytest.raises(PatternError, match="pre_swing"):
+        retarget(params=WalkParams(step_time=0.3))
+    with pytest.raises(PatternError, match="stance knee at most 25 deg"):
+        retarget(options=PlanOptions(knee_max=math.radians(25.0)))
+
+
+def test_plot_writes_a_figure(pattern, gait, tmp_path):
+    out = plot_pattern(pattern, tmp_path / "pattern.png")
+    assert out.stat().st_size > 20_000
+    from robian_control.pattern.plot import plot_pattern as plot_with_gait
+
+    assert plot_with_gait(pattern, tmp_path / "p2.png", gait=gait).stat().st_size > 20_000
