@@ -38,7 +38,7 @@ contact:
   stiffness: 20000.0  # [N/m] per contact point (25 kg on 24 points: 0.51 mm static sinkage)
   damping: 200.0      # [N s/m] per contact point
   friction: 0.9       # sliding friction coefficient (<= 1; rubber sole on a hard floor)
-  impedance: 0.5      # MuJoCo solimp d (constant); see contact_solref for its meaning
+  impedance: 0.5      # MuJoCo solimp d (constant); 0.9 made the feet bounce (contact_solref)
   impratio: 10.0      # MuJoCo frictional-to-normal impedance ratio (less tangential creep)
   sphere_radius: 0.008  # [m] contact sphere radius (DESIGN 7.1 prototype)
 

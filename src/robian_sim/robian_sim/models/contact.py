@@ -24,7 +24,14 @@ acting on an apparent inertia 1 / (w (1 - d)). So contact_solref takes
 k' = K w (1 - d), b' = B w (1 - d): the static sinkage under a load F is F / K
 exactly (tested: m g / (N K) standing on N points), and the damping is B; the
 only artefact is the inflated apparent inertia of the contact itself, which
-slows impacts but not quasi-static stance. The contact's own natural frequency is
+slows impacts but not quasi-static stance. That inflation is why the impedance is
+moderate (0.5 in the parameter file: twice the contact's real effective mass): with
+MuJoCo's usual d = 0.9-0.95 the contact behaves as a 10-20 times heavier, lightly
+damped mass and the feet bounce after touch-down (seen: a 0.5 mm drop made robian16
+bounce and slide 8 cm); a smaller d makes MuJoCo's soft contact tend to a plain
+penalty spring. The friction rows share the regulariser (divided by the option
+impratio), so a larger impratio keeps the tangential creep under load small. The
+contact's own natural frequency is
 sqrt(k') [rad/s]; DESIGN 7 asks for a time constant of at least two physics steps,
 checked here (1 / sqrt(k') >= 2 dt).
 """
