@@ -30,6 +30,7 @@ setup(
         "console_scripts": [
             # executables: "<name> = <module>:main"
             "demo_talker = robian_msgs_py.demo_talker:main",
+            "recorder = robian_msgs_py.recorder:main",
         ],
     },
 )

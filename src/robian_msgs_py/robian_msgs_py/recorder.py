@@ -1,0 +1,533 @@
+"""The recorder node: every contract topic (or a chosen list, or the whole graph) to a bag.
+
+    recorder [-a | TOPIC ...] [-o DIR] [--compression {none,zstd,lz4}]
+             [--time-source {auto,sim,wall}] [--no-stop-on-run-state] [--ros-args ...]
+
+Writes the rosbag2 layout with MCAP storage (robian_msgs_py.bag.writer) from raw
+(still serialised) subscriptions with the contract QoS (reliable KEEP_ALL for
+streams, so that a lockstep run loses nothing: DESIGN section 8).
+
+Log time (the bag time of each message), ``--time-source auto``:
+
+- sim time once /clock runs: a message whose type starts with a ``std_msgs/Header``
+  (or a ``rosgraph_msgs/Clock``) is stamped with that header stamp, read from the CDR
+  bytes without deserialising; headerless messages (String, Bool, ...), zero stamps
+  and stamps more than 10 s away from /clock get the latest /clock time. All messages
+  of a lockstep tick therefore share the tick's stamp, whatever order DDS delivers
+  them in, which is what ``robian bag play --lockstep`` groups ticks by;
+- wall time (receive time, as ``ros2 bag record``) when no /clock publisher shows up.
+  Messages that arrive before the decision (at most ``clock_wait`` s) are held back
+  and stamped as above once it is made.
+
+Losses are counted in real time, never silent. A topic whose publishers all offer
+reliable KEEP_ALL (every contract stream) cannot lose a message in DDS: the publisher
+blocks instead (DESIGN section 8), so the recorder takes it on the fast path
+(EventsExecutor, no per-message info: about 15k msg/s here). A topic with any other
+publisher QoS (KEEP_LAST, best effort), checked again every ``rescan_period`` s, is
+*checked*: the recorder also takes each message's DDS publication sequence number and
+counts every jump as lost messages (a KEEP_LAST history overflow or a best-effort drop
+shows as a gap); this works per topic while it has a single publisher (with several,
+sequence numbers interleave, and the topic is reported as unchecked). Losses are logged
+when they happen, published on /diagnostics each second (status "recorder", values
+``received <topic>`` and ``lost <topic>``) and stored in metadata.yaml custom_data
+(``robian.lost``, ``robian.unchecked``).
+
+The bag is closed (summary, footer, metadata.yaml) on SIGINT, SIGTERM and, unless
+disabled, when /robian/run_state says "done" or "aborted"; the node then exits 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import signal
+import struct
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from robian_msgs_py import contract
+from robian_msgs_py.bag.msgdefs import DefinitionNotFound, message_definition
+from robian_msgs_py.bag.qos import qos_dict_from_rclpy, qos_dict_from_spec
+from robian_msgs_py.bag.writer import BagWriter
+
+#: A header stamp further than this from /clock is not sim time [ns].
+STAMP_SANITY_NS = 10_000_000_000
+
+
+def has_leading_stamp(type_name: str) -> bool:
+    """Whether the type's CDR starts with a builtin_interfaces/Time (a Header or a Clock)."""
+    if type_name == "rosgraph_msgs/msg/Clock":
+        return True
+    try:
+        text = message_definition(type_name)
+    except (DefinitionNotFound, ValueError):
+        return False
+    for line in text.splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            return line.split()[0] in ("std_msgs/Header", "Header", "builtin_interfaces/Time")
+    return False
+
+
+def cdr_stamp_ns(data: bytes) -> int:
+    """The leading Time (sec int32, nanosec uint32) of a CDR message [ns]; 0 if too short."""
+    if len(data) < 12:
+        return 0
+    fmt = "<iI" if data[1] in (1, 3) else ">iI"  # encapsulation 0x0001/0x0003: little endian
+    sec, nsec = struct.unpack_from(fmt, data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+def cdr_string(data: bytes) -> str:
+    """The first string field of a CDR message (std_msgs/String.data)."""
+    if len(data) < 8:
+        return ""
+    fmt = "<I" if data[1] in (1, 3) else ">I"
+    (n,) = struct.unpack_from(fmt, data, 4)
+    return data[8 : 8 + max(0, n - 1)].decode("utf-8", "replace")
+
+
+def msg_class(type_name: str):
+    """The Python class of "pkg/msg/Type" (ImportError/AttributeError if not installed)."""
+    pkg, ns, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{ns}"), name)
+
+
+@dataclass
+class TopicState:
+    """Per-topic bookkeeping of the recorder."""
+
+    name: str
+    type: str
+    stamped: bool
+    received: int = 0
+    lost: int = 0
+    last_seq: int | None = None
+    single_publisher: bool = True
+    #: publishers that can lose messages were seen: take sequence numbers too
+    checked: bool = False
+    #: checked but with several publishers: gaps cannot be attributed
+    unchecked: bool = False
+    warned: bool = False
+
+
+class Recorder:
+    """The recorder node (a class around an rclpy Node, created in __init__).
+
+    output: bag directory; topics: names to record (empty: every contract topic);
+    all_topics: record everything discovered on the graph (re-scanned each
+    ``rescan_period`` s); compression: "none" | "zstd" | "lz4"; time_source: "auto" |
+    "sim" | "wall"; stop_on_run_state: close on /robian/run_state done|aborted.
+    """
+
+    def __init__(self, node_name: str = "recorder", **overrides) -> None:
+        from rclpy.node import Node
+
+        self.node = node = Node(node_name)
+        defaults = {
+            "output": "",
+            "topics": [""],
+            "all_topics": False,
+            "compression": "none",
+            "time_source": "auto",
+            "stop_on_run_state": True,
+            # "auto": sequence numbers checked unless every publisher is known reliable
+            # KEEP_ALL; "off": trust the QoS, take messages on the fast path only
+            "loss_check": "auto",
+            "rescan_period": 1.0,  # [s] wall
+            "flush_period": 0.25,  # [s] wall: bounds what SIGKILL loses on a slow graph
+            # [s] wall: messages are held this long for /clock; none and no /clock
+            # publisher on the graph by then: wall time
+            "clock_wait": 2.0,
+        }
+        for name, value in defaults.items():
+            node.declare_parameter(name, overrides.get(name, value))
+        p = {n: node.get_parameter(n).value for n in defaults}
+        if not p["output"]:
+            raise ValueError("parameter 'output' (the bag directory) must be set")
+        if p["loss_check"] not in ("auto", "off"):
+            raise ValueError(f"loss_check must be auto|off, got {p['loss_check']!r}")
+        if p["time_source"] not in ("auto", "sim", "wall"):
+            raise ValueError(f"time_source must be auto|sim|wall, got {p['time_source']!r}")
+        self.params = p
+        self.writer = BagWriter(p["output"], compression=p["compression"])
+        self.topics: dict[str, TopicState] = {}
+        self.subs = {}
+        self.mode = {"auto": None, "sim": "sim", "wall": "wall"}[p["time_source"]]
+        self.clock_ns: int | None = None
+        self.t_start = time.monotonic()
+        self.closed = False
+        self.stop_reason: str | None = None
+        self.stop_time: float | None = None
+        self.last_msg_wall = time.monotonic()
+        self.unresolved: list = []  # messages held until the time source is known
+        wanted = [t for t in p["topics"] if t]
+        self.wanted = wanted or [t.name for t in contract.TOPICS]
+        for name in self.wanted:
+            self._subscribe_contract_or_graph(name)
+        if p["all_topics"]:
+            self._rescan()
+            node.create_timer(p["rescan_period"], self._rescan)
+        node.create_timer(p["flush_period"], self._tick)
+        node.create_timer(p["rescan_period"], self._recheck)
+        self.diag_pub = node.create_publisher(
+            contract.DIAGNOSTICS.msg_class,
+            contract.DIAGNOSTICS.name,
+            contract.DIAGNOSTICS.qos.to_rclpy(),
+        )
+        node.create_timer(1.0, self._publish_diagnostics)
+        node.get_logger().info(
+            f"recording {len(self.subs)} topics to {p['output']} (time source {p['time_source']})"
+        )
+
+    # ------------------------------------------------------------ subscribing
+    def _subscribe_contract_or_graph(self, name: str) -> None:
+        if name in contract.TOPICS_BY_NAME:
+            t = contract.TOPICS_BY_NAME[name]
+            self._subscribe(name, t.type, t.qos.to_rclpy())
+            return
+        types = dict(self.node.get_topic_names_and_types()).get(name)
+        if types:
+            self._subscribe(name, types[0], None)
+        else:
+            # Not in the contract and not on the graph yet: -a style re-scan finds it.
+            self.pending_names = getattr(self, "pending_names", set()) | {name}
+            if not self.params["all_topics"]:
+                self.node.create_timer(self.params["rescan_period"], self._rescan_wanted)
+
+    def _adapted_qos(self, name: str):
+        """Subscriber QoS matching the publishers (as ros2 bag record adapts), KEEP_ALL."""
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        pubs = self.node.get_publishers_info_by_topic(name)
+        reliable = bool(pubs) and all(
+            i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in pubs
+        )
+        latched = bool(pubs) and all(
+            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in pubs
+        )
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_ALL,
+            depth=1000,
+            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+        )
+
+    def _subscribe(self, name: str, type_name: str, qos) -> None:
+        if name in self.subs:
+            return
+        try:
+            cls = msg_class(type_name)
+        except (ImportError, AttributeError, ValueError):
+            self.node.get_logger().warning(
+                f"{name}: type {type_name} is not installed here; not recorded"
+            )
+            self.subs[name] = None
+            return
+        qos = qos or self._adapted_qos(name)
+        self.topics[name] = TopicState(name, type_name, has_leading_stamp(type_name))
+        self.subs[name] = self.node.create_subscription(
+            cls, name, lambda data, n=name: self._on_raw(n, data), qos, raw=True
+        )
+        self._update_checked(self.topics[name])
+
+    def _rescan(self) -> None:
+        for name, types in self.node.get_topic_names_and_types():
+            if name not in self.subs and types:
+                if name in contract.TOPICS_BY_NAME:
+                    self._subscribe_contract_or_graph(name)
+                else:
+                    self._subscribe(name, types[0], None)
+
+    def _recheck(self) -> None:
+        for st in self.topics.values():
+            self._update_checked(st)
+
+    def _rescan_wanted(self) -> None:
+        names = dict(self.node.get_topic_names_and_types())
+        for name in list(getattr(self, "pending_names", set())):
+            if names.get(name):
+                self._subscribe(name, names[name][0], None)
+                self.pending_names.discard(name)
+
+    def _update_checked(self, st: TopicState) -> None:
+        """Check a topic's sequence numbers iff a publisher could drop (not reliable KEEP_ALL)."""
+        from rclpy.qos import HistoryPolicy, ReliabilityPolicy
+
+        pubs = self.node.get_publishers_info_by_topic(st.name)
+        if self.params["loss_check"] == "off":
+            lossy, warn = [], []
+        else:
+            # Fast DDS reports history UNKNOWN in graph queries: that could be KEEP_LAST,
+            # so it is checked too (quietly); a known lossy QoS is also warned about.
+            lossy = [
+                i
+                for i in pubs
+                if i.qos_profile.history != HistoryPolicy.KEEP_ALL
+                or i.qos_profile.reliability != ReliabilityPolicy.RELIABLE
+            ]
+            warn = [
+                i
+                for i in lossy
+                if i.qos_profile.history == HistoryPolicy.KEEP_LAST
+                or i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+            ]
+        if warn and not st.warned:
+            q = warn[0].qos_profile
+            self.node.get_logger().warning(
+                f"{st.name}: publisher {warn[0].node_name} offers {q.reliability.name} "
+                f"{q.history.name} depth {q.depth}, which can drop under load: counting losses "
+                "by sequence number"
+            )
+            st.warned = True
+        if lossy and not st.checked:
+            st.last_seq = None
+        st.checked = st.checked or bool(lossy)
+        st.single_publisher = len(pubs) <= 1
+
+    # -------------------------------------------------------------- messages
+    def _on_raw(self, name: str, data: bytes) -> None:
+        """Executor callback: one message; on a checked topic, drain the rest with their info."""
+        st = self.topics[name]
+        if not st.checked:
+            self._on_message(name, data, {})
+            return
+        # The executor took this one without its info: it is the next one in sequence
+        # from its publisher, so a gap before it shows at the next numbered message.
+        self._on_message(name, data, {"publication_sequence_number": -1})
+        sub = self.subs[name]
+        with sub.handle:
+            while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
+                self._on_message(name, taken[0], taken[1])
+
+    def _on_message(self, name: str, data: bytes, info: dict) -> None:
+        if self.closed:
+            return
+        recv = time.time_ns()
+        self.last_msg_wall = time.monotonic()
+        st = self.topics[name]
+        st.received += 1
+        if st.checked:
+            self._check_sequence(st, int(info.get("publication_sequence_number", 0) or 0))
+        if name == contract.CLOCK.name:
+            self.clock_ns = cdr_stamp_ns(data)
+            if self.mode is None:
+                self.mode = "sim"
+                self._release_unresolved()
+        if self.mode is None:
+            self.unresolved.append((name, data, info, recv, time.monotonic()))
+        else:
+            self._write(st, data, info, recv)
+        if name == contract.RUN_STATE.name and self.params["stop_on_run_state"]:
+            state = cdr_string(data)
+            if state in contract.RUN_STATE_FINAL and self.stop_reason is None:
+                self.node.get_logger().info(f"run_state {state!r}: closing the bag")
+                self.stop_reason = f"run_state {state}"
+                self.stop_time = time.monotonic()
+
+    def _check_sequence(self, st: TopicState, seq: int) -> None:
+        """Count a jump in the publisher's sequence numbers as lost messages."""
+        if seq == -1:  # taken without info: the successor of the last one
+            if st.last_seq is not None:
+                st.last_seq += 1
+            return
+        if st.received % 200 == 1:  # a graph query: not for every message
+            st.single_publisher = self.node.count_publishers(st.name) <= 1
+        if not st.single_publisher or seq <= 0:
+            st.unchecked = True
+            st.last_seq = None
+            return
+        if st.last_seq is not None and seq > st.last_seq + 1:
+            gap = seq - st.last_seq - 1
+            st.lost += gap
+            self.node.get_logger().warning(
+                f"{st.name}: {gap} messages lost before publication #{seq} "
+                f"({st.lost} lost on this topic so far)"
+            )
+        st.last_seq = seq  # a smaller number: a new publisher (restart), not a loss
+
+    def _log_time(self, st: TopicState, data: bytes, recv: int) -> int:
+        if self.mode == "wall":
+            return recv
+        clock = self.clock_ns if self.clock_ns is not None else 0
+        if st.stamped:
+            stamp = cdr_stamp_ns(data)
+            if stamp > 0 and (self.clock_ns is None or abs(stamp - clock) < STAMP_SANITY_NS):
+                return stamp
+        return clock
+
+    def _write(self, st: TopicState, data: bytes, info: dict, recv: int) -> None:
+        if not self.writer.has_topic(st.name):
+            self._add_topic(st)
+        src = int(info.get("source_timestamp", 0) or 0)
+        self.writer.write(
+            st.name,
+            data,
+            self._log_time(st, data, recv),
+            publish_time_ns=src or recv,
+            sequence=int(info.get("publication_sequence_number", 0) or 0),
+        )
+
+    def _add_topic(self, st: TopicState) -> None:
+        pubs = self.node.get_publishers_info_by_topic(st.name)
+        profiles = [qos_dict_from_rclpy(i.qos_profile) for i in pubs]
+        digest = None
+        for i in pubs:
+            h = i.topic_type_hash
+            if getattr(h, "version", -1) > 0:
+                digest = f"RIHS{h.version:02d}_{bytes(h.value).hex()}"
+                break
+        if not profiles and st.name in contract.TOPICS_BY_NAME:
+            profiles = [qos_dict_from_spec(contract.TOPICS_BY_NAME[st.name].qos)]
+        self.writer.add_topic(st.name, st.type, profiles, topic_type_hash=digest)
+
+    def _release_unresolved(self) -> None:
+        held, self.unresolved = self.unresolved, []
+        for name, data, info, recv, _ in held:
+            self._write(self.topics[name], data, info, recv)
+
+    # ---------------------------------------------------------------- timers
+    def _tick(self) -> None:
+        if self.closed:
+            return
+        if self.mode is None and self.unresolved:
+            waited = time.monotonic() - self.unresolved[0][4]
+            if waited > self.params["clock_wait"] and not self.node.count_publishers(
+                contract.CLOCK.name
+            ):
+                self.mode = "wall"
+                self._release_unresolved()
+        self.writer.flush()
+
+    def _publish_diagnostics(self) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        lost = sum(t.lost for t in self.topics.values())
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK if lost == 0 else DiagnosticStatus.WARN,
+            name="recorder",
+            message=f"{self.writer.stats.message_count} written, {lost} lost",
+            hardware_id=self.node.get_name(),
+        )
+        for t in self.topics.values():
+            if t.received:
+                status.values.append(KeyValue(key=f"received {t.name}", value=str(t.received)))
+                status.values.append(KeyValue(key=f"lost {t.name}", value=str(t.lost)))
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(
+            self.clock_ns or time.time_ns(), 10**9
+        )
+        self.diag_pub.publish(msg)
+
+    # ----------------------------------------------------------------- close
+    def should_stop(self) -> bool:
+        """Whether the run ended and the late messages have drained.
+
+        After run_state done/aborted the recorder keeps taking messages until none came
+        for 0.3 s (the last tick's outputs of other nodes), 3 s at most.
+        """
+        if self.stop_time is None:
+            return False
+        now = time.monotonic()
+        return now - self.last_msg_wall > 0.3 or now - self.stop_time > 3.0
+
+    def loss_report(self) -> dict[str, str]:
+        """custom_data entries describing losses (rosbag2 custom_data is str -> str)."""
+        lost = {t.name: t.lost for t in self.topics.values() if t.lost}
+        unchecked = sorted(t.name for t in self.topics.values() if t.unchecked)
+        return {
+            "robian.recorder": "robian_msgs_py.recorder",
+            "robian.time_source": self.mode or "sim",
+            "robian.lost": ",".join(f"{k}={v}" for k, v in sorted(lost.items())) or "none",
+            "robian.unchecked": ",".join(unchecked) or "none",
+        }
+
+    def close(self) -> dict:
+        """Write everything held back, close the bag; returns its metadata mapping."""
+        if self.closed:
+            return self.writer.info
+        if self.unresolved:
+            self.mode = self.mode or ("sim" if self.clock_ns is not None else "wall")
+            self._release_unresolved()
+        self.closed = True
+        info = self.writer.close(custom_data=self.loss_report())
+        lost = sum(t.lost for t in self.topics.values())
+        print(
+            f"recorder: closed {self.params['output']}: {info['message_count']} messages on "
+            f"{len(info['topics_with_message_count'])} topics, {lost} lost"
+            + (f" ({self.stop_reason})" if self.stop_reason else ""),
+            file=sys.stderr,
+        )
+        return info
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    """Command-line options of the recorder (see the module docstring)."""
+    p = argparse.ArgumentParser(prog="recorder", description="record topics to a rosbag2 bag")
+    p.add_argument("topics", nargs="*")
+    p.add_argument("-a", "--all", action="store_true", help="every topic on the graph")
+    p.add_argument("-o", "--output", default=None, help="bag directory")
+    p.add_argument("--compression", default="none", choices=["none", "zstd", "lz4"])
+    p.add_argument("--time-source", default="auto", choices=["auto", "sim", "wall"])
+    p.add_argument("--stop-on-run-state", dest="stop", action="store_true", default=True)
+    p.add_argument("--no-stop-on-run-state", dest="stop", action="store_false")
+    p.add_argument("--loss-check", default="auto", choices=["auto", "off"])
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the recorder until SIGINT/SIGTERM or run_state done|aborted; exit status 0."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from rclpy.utilities import remove_ros_args
+
+    full = sys.argv[1:] if argv is None else list(argv)
+    args = parse_args(remove_ros_args(["recorder", *full])[1:])
+    if not args.output:
+        from robian_msgs_py.cli.bag import default_bag_dir
+
+        args.output = str(default_bag_dir())
+    if Path(args.output).exists() and any(Path(args.output).iterdir()):
+        print(f"recorder: error: {args.output} exists and is not empty", file=sys.stderr)
+        return 1
+    rclpy.init(args=["recorder", *full], signal_handler_options=SignalHandlerOptions.NO)
+    stop = {"sig": None}
+
+    def on_signal(signum, _frame):
+        stop["sig"] = signal.Signals(signum).name
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    rec = None
+    try:
+        rec = Recorder(
+            output=args.output,
+            topics=args.topics or [""],
+            all_topics=args.all,
+            compression=args.compression,
+            time_source=args.time_source,
+            stop_on_run_state=args.stop,
+            loss_check=args.loss_check,
+        )
+        executor = EventsExecutor()
+        executor.add_node(rec.node)
+        while stop["sig"] is None and not rec.should_stop():
+            executor.spin_once(timeout_sec=0.05)
+        if stop["sig"]:
+            rec.stop_reason = stop["sig"]
+    except ValueError as exc:
+        print(f"recorder: error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        if rec is not None:
+            rec.close()
+            rec.node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
