@@ -1,0 +1,300 @@
+"""From a marker recording to the gait laws: read, IK, one cycle per leg, Fourier, schedule.
+
+Steps: read the file (TRC or C3D) and its force file; fill short gaps; rotate
+into REP-103; scale the model and calibrate its tracking markers (static trial
+when the marker set names one); per-frame IK; gait events (force plates where
+present, Zeni kinematics elsewhere); each leg's joint angles over its own
+cycles (heel strike to heel strike), resampled to the cycle, averaged and
+fitted with the normative gait's number of harmonics; the left leg runs half a
+cycle after the right (a symmetric schedule); upper-body laws from the
+recording when it has upper-body markers, else from the normative gait.
+Timing is normalised: the cycle is time-scaled to the schedule's period.
+
+Upright pelvis (as for the normative gait): the IK pelvis leans forward by its
+mean pitch over the cycles (the human pelvis tilt); the hip and lumbar pitch
+laws get that mean added so thighs and trunk keep their orientation in space
+with the manikin's pelvis upright.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from robian_msgs_py import contract
+from robian_sim.gait import events as ev
+from robian_sim.gait import fourier, ik
+from robian_sim.gait.markerset import MarkerSet, guess_markerset, load_markerset
+from robian_sim.gait.readers import (
+    DEFAULT_MAX_GAP_S,
+    ForceData,
+    MarkerData,
+    fill_gaps,
+    read_bmclab_forces,
+    read_c3d,
+    read_mot_forces,
+    read_trc,
+    to_rep103,
+)
+from robian_sim.gait.schedule import GaitLaws, build_schedule, model_laws
+
+#: Samples per cycle when averaging cycles.
+N_PHASE = 200
+#: Default subject mass when the file has none [kg] (IK does not depend on it).
+DEFAULT_MASS = 75.0
+
+
+@dataclass
+class TrialIK:
+    """IK of one trial: REP-103 markers, joint angles per frame, residuals, events."""
+
+    markers: MarkerData
+    forces: ForceData | None
+    markerset: MarkerSet
+    ikm: ik.IKModel
+    time: np.ndarray
+    qpos: np.ndarray
+    residuals: np.ndarray
+    events: list
+    report: list[str] = field(default_factory=list)
+
+    def joint(self, name: str) -> np.ndarray:
+        """(T,) angle of a hinge joint over the IK frames [rad]."""
+        m = self.ikm.model
+        return self.qpos[:, m.jnt_qposadr[m.joint(name).id]]
+
+    def base_pitch(self) -> np.ndarray:
+        """(T,) pelvis pitch about +y [rad] (positive: leaning forward)."""
+        q = self.qpos[:, 3:7]
+        w, x, y, z = q.T
+        return np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+
+    def median_frame_rms(self) -> float:
+        """Median over frames of the RMS residual over all markers [m]."""
+        return float(np.median(np.sqrt(np.mean(self.residuals**2, axis=1))))
+
+
+def read_trial(
+    path: str | Path, ms: MarkerSet | None = None, max_gap_s: float = DEFAULT_MAX_GAP_S
+):
+    """Markers (REP-103, gaps filled) and forces of a trial, with its marker set.
+
+    path: .trc or .c3d; ms: marker set (None: the best matching shipped one).
+    The force file is the marker set's `forces` next to the trial (TRC) or the
+    C3D's own plates. Returns (markers, forces, ms).
+    """
+    p = Path(path)
+    if p.suffix.lower() == ".c3d":
+        m, f = read_c3d(p)
+    elif p.suffix.lower() == ".trc":
+        m, f = read_trc(p), None
+    else:
+        raise ValueError(f"{p}: unknown marker format {p.suffix!r} (allowed: .trc, .c3d)")
+    if ms is None:
+        ms = load_markerset(guess_markerset(m.names))
+    m.require(ms.markers)
+    if f is None and ms.forces:
+        fp = p.parent / ms.forces
+        if fp.is_file():
+            f = read_mot_forces(fp) if fp.suffix == ".mot" else read_bmclab_forces(fp)
+    m = fill_gaps(m, max_gap_s, markers=list(ms.markers))
+    m, f, _ = to_rep103(m, ms.pelvis, f, **ms.sides())
+    return m, f, ms
+
+
+def run_ik(
+    path: str | Path,
+    markerset: str | Path | MarkerSet | None = None,
+    frame_step: int = 1,
+    height: float | None = None,
+    max_gap_s: float = DEFAULT_MAX_GAP_S,
+) -> TrialIK:
+    """Scale, calibrate and solve the IK of a trial (see the module docstring).
+
+    frame_step: solve every n-th frame (tests subsample); height [m]: override.
+    """
+    ms = (
+        markerset
+        if isinstance(markerset, MarkerSet)
+        else (load_markerset(markerset) if markerset is not None else None)
+    )
+    m, f, ms = read_trial(path, ms, max_gap_s)
+    names = list(ms.markers)
+    X = np.stack([m.marker(n) for n in names], axis=1)
+    report = [f"trial {m.source}: {len(m.time)} frames at {m.rate:g} Hz, marker set {ms.name}"]
+    if m.meta.get("mirrored"):
+        report.append(f"lab frame: {m.meta['mirrored']}")
+    report += [f"gap filled: {g}" for g in m.gaps]
+    static = None
+    if ms.static:
+        sp = Path(path).parent / ms.static
+        if sp.is_file():
+            st = read_trc(sp) if sp.suffix.lower() == ".trc" else read_c3d(sp)[0]
+            st = fill_gaps(st, max_gap_s, markers=[n for n in names if n in st.names])
+            st.require(names)
+            st, _, _ = to_rep103(st, ms.pelvis, **ms.sides())
+            static = np.stack([st.marker(n) for n in names], axis=1)
+            report.append(f"static trial {sp.name}: {len(st.time)} frames")
+    if height is None:
+        if "height" in m.meta:
+            height = float(m.meta["height"])
+            report.append(f"height {height:.3f} m from the file")
+        else:
+            height, ratios = ik.estimate_height(
+                ms, static if static is not None else X, names, ms.reference_height
+            )
+            report.append(
+                f"height {height:.3f} m from {len(ratios)} marker distances "
+                f"({'static' if static is not None else 'walking'} trial)"
+            )
+    mass = float(m.meta.get("mass", DEFAULT_MASS))
+    ikm = ik.build_ik_model(ms, height, mass, names)
+    fixed = contract.UPPER_JOINTS if ms.lower_limb_only else ()
+    if static is not None and ms.calibrate_from == "static":
+        calib = np.median(static, axis=0, keepdims=True)
+        report.append("markers placed from the static trial")
+    else:
+        calib = X[:: ik.CALIB_STEP]
+        report.append(f"markers placed from every {ik.CALIB_STEP}th walking frame")
+    ik.calibrate(ikm, calib, fixed_joints=fixed, place_all=ms.place_all)
+    solver = ik.MarkerIK(ikm, fixed_joints=fixed)
+    sel = np.arange(0, len(m.time), max(1, int(frame_step)))
+    qs = solver.solve(X[sel])
+    res = ik.residuals(solver, qs, X[sel])
+    report += ik.residual_report(names, res)
+    e = ev.gait_events(m, ms.pelvis, ms.heel, ms.toe, f)
+    return TrialIK(m, f, ms, ikm, m.time[sel], qs, res, e, report)
+
+
+def marker_tilt(trial: TrialIK) -> np.ndarray:
+    """(T,) anterior tilt of the line from the back to the front pelvis markers [rad].
+
+    The clinical pelvis (ASIS-PSIS plane; Kadaba et al. 1990): positive when the
+    front markers (marker set `front`, the ASIS) lie below the back ones.
+    """
+    ms, m = trial.markerset, trial.markers
+    if not (ms.front and ms.back):
+        return np.zeros(len(trial.time))
+    f = np.mean([m.marker(n) for n in ms.front], axis=0)
+    b = np.mean([m.marker(n) for n in ms.back], axis=0)
+    d = f - b
+    tilt = np.arctan2(-d[:, 2], d[:, 0])
+    return np.interp(trial.time, m.time, tilt)
+
+
+def _mean_cycle(t: np.ndarray, y: np.ndarray, cycles) -> np.ndarray:
+    ph = np.arange(N_PHASE) / N_PHASE
+    curves = [np.interp(t0 + ph * (t1 - t0), t, y) for t0, t1 in cycles]
+    return np.mean(curves, axis=0)
+
+
+def cycle_coefficients(trial: TrialIK, harmonics: int) -> tuple[dict, dict, dict]:
+    """Fourier coefficients [rad] and phase shifts of the recorded joints, and info.
+
+    Legs from each side's own cycles (left shifted by half a cycle); upper body
+    (full-body recordings only) over the right cycles. Returns (coef, shift,
+    info) keyed by joint name.
+    """
+    cyc = {
+        s: [
+            c
+            for c in ev.cycles(trial.events, s)
+            if c[0] >= trial.time[0] and c[1] <= trial.time[-1]
+        ]
+        for s in contract.SIDES
+    }
+    if not cyc["left"] and not cyc["right"]:
+        raise ValueError(
+            f"{trial.markers.source}: no complete gait cycle (heel strike to heel "
+            f"strike of one foot) found; events: {trial.events}"
+        )
+    ph = np.arange(N_PHASE) / N_PHASE
+    coef, shift = {}, {}
+    for side in contract.SIDES:
+        own = cyc[side] or cyc["left" if side == "right" else "right"]
+        mirrored = not cyc[side]
+        for j in contract.leg_joints(side):
+            other = j.replace(side, "left" if side == "right" else "right", 1)
+            src = other if mirrored else j
+            y = _mean_cycle(trial.time, trial.joint(src), own)
+            if mirrored and ("roll" in j or "yaw" in j):
+                y = -y
+            coef[j] = fourier.fit(ph, y, harmonics)[0]
+            shift[j] = 0.5 if side == "left" else 0.0
+    right = cyc["right"] or cyc["left"]
+    if not trial.markerset.lower_limb_only:
+        for j in contract.UPPER_JOINTS:
+            y = _mean_cycle(trial.time, trial.joint(j), right)
+            coef[j] = fourier.fit(ph, y, harmonics)[0]
+            shift[j] = 0.0 if cyc["right"] else 0.5
+    pitch = np.mean(_mean_cycle(trial.time, trial.base_pitch(), right))
+    info = {
+        "cycles": cyc,
+        "pelvis_pitch_mean": float(pitch),
+        "marker_pelvis_tilt": float(np.mean(_mean_cycle(trial.time, marker_tilt(trial), right))),
+    }
+    return coef, shift, info
+
+
+def gait_from_recording(
+    path: str | Path,
+    markerset: str | Path | MarkerSet | None = None,
+    model: str = "human25",
+    period: float = contract.GAIT_PERIOD_S,
+    stand_s: float = 1.0,
+    frame_step: int = 1,
+    harmonics: int | None = None,
+) -> GaitLaws:
+    """Gait laws of a recording in the schedule (module docstring).
+
+    path: .trc/.c3d; markerset: YAML path, shipped name or MarkerSet (None:
+    guessed); model: "human25" | "robian16"; period [s]; stand_s [s];
+    frame_step: IK on every n-th frame. The laws' meta holds the IK report
+    ("report"), the median-frame residual ("ik_rms_median" [m]), the cycles
+    and the TrialIK ("trial").
+    """
+    from robian_sim.gait.normative import HARMONICS, cycle_laws
+
+    K = HARMONICS if harmonics is None else int(harmonics)
+    trial = run_ik(path, markerset, frame_step=frame_step)
+    coef, shift, info = cycle_coefficients(trial, K)
+    names, ncoef, nshift = cycle_laws(K)
+    C = ncoef.copy()
+    S = nshift.copy()
+    for j, n in enumerate(names):
+        if n in coef:
+            C[j], S[j] = coef[n], shift[n]
+    tilt = info["pelvis_pitch_mean"]
+    # upright pelvis: thighs keep their orientation in space
+    for side in contract.SIDES:
+        C[names.index(f"{side}_hip_pitch"), 0] += tilt
+    if not trial.markerset.lower_limb_only:
+        C[names.index("lumbar_pitch"), 0] += tilt
+    src = (
+        f"recording {Path(path).name} (marker set {trial.markerset.name}, IK on human25 at "
+        f"{trial.ikm.height:.2f} m; legs from its cycles"
+        + ("" if not trial.markerset.lower_limb_only else ", upper body normative")
+        + f"; {K} harmonics)"
+    )
+    report = list(trial.report)
+    report.append(f"cycles: left {info['cycles']['left']}, right {info['cycles']['right']}")
+    report.append(f"mean pelvis pitch {np.degrees(tilt):.1f} deg (added to hip pitch)")
+    laws = build_schedule(
+        names,
+        C,
+        S,
+        period,
+        stand_s,
+        src,
+        meta={
+            "harmonics": K,
+            "pelvis_tilt_offset": tilt,
+            "report": report,
+            "ik_rms_median": trial.median_frame_rms(),
+            "trial": trial,
+            **info,
+        },
+    )
+    return model_laws(laws, model)
