@@ -217,3 +217,28 @@ def test_plot_writes_a_figure(pattern, gait, tmp_path):
     from robian_control.pattern.plot import plot_pattern as plot_with_gait
 
     assert plot_with_gait(pattern, tmp_path / "p2.png", gait=gait).stat().st_size > 20_000
+
+
+def test_csv_export_round_trips(pattern, tmp_path):
+    from robian_control.pattern.export import write_csv
+
+    path = write_csv(pattern, tmp_path / "laws.csv", rate=100.0)
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    rows = np.loadtxt(path, delimiter=",", skiprows=1)
+    assert header[0] == "t" and header[1] == f"q_{LEG_JOINTS[0]}" and header[-1] == "stage"
+    assert rows.shape == (int(round(pattern.t_end * 100)) + 1, len(header))
+    i = 321
+    q, qd, _ = pattern.evaluate(float(rows[i, 0]))
+    assert np.allclose(rows[i, 1:13], q, atol=1e-8)
+    assert np.allclose(rows[i, 13:25], qd, atol=1e-6)
+    assert sorted(set(rows[:, -1])) == [0, 1, 2, 3, 4]
+
+
+def test_open_loop_stands_through_positioning_and_weight_shift(pattern):
+    # DESIGN 7.1: open loop it is expected to fall once walking; it must at least stand.
+    from robian_control.pattern.feasibility import run_open_loop
+
+    r = run_open_loop(pattern, duration=1.8)
+    assert r.t_fall is None and r.max_tilt_deg < 3.0
+    assert r.max_leg_torque < 50.0  # the 2 N m/kg cap of the model (50 N m at 25 kg)
