@@ -59,3 +59,23 @@ def test_standing_two_seconds(kind):
     assert abs(pen.mean() - expect) / expect < 0.10
     assert max(drift) < 0.005
     assert abs(data.qpos[2] - base0[2]) < 0.005
+
+
+def test_robian16_lands_from_a_2cm_drop_without_bouncing_off():
+    """The contact's damping holds a touch-down: all points stay loaded, no slide."""
+    model = models.build_model("robian16")
+    data = mujoco.MjData(model)
+    _, ctrl = models.standing_state(model)
+    data.qpos[:] = models.standing_qpos(model, models.neutral_posture(model))
+    data.qpos[2] += 0.02
+    data.ctrl[:] = ctrl
+    mujoco.mj_forward(model, data)
+    x0 = data.qpos[:2].copy()
+    mujoco.mj_step(model, data, nstep=200)  # falls 2 cm in 64 ms, lands
+    least = 24
+    for _ in range(800):
+        mujoco.mj_step(model, data)
+        least = min(least, data.ncon)
+    assert least == 24
+    assert np.linalg.norm(data.qpos[:2] - x0) < 0.005
+    assert np.all(np.isfinite(data.qpos))
