@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -57,3 +58,33 @@ def test_user_errors_are_one_line_exit_1(argv, msg, capsys, tmp_path, monkeypatc
     assert main(argv) == 1
     err = capsys.readouterr().err.strip()
     assert msg in err and "\n" not in err and "Traceback" not in err
+
+
+DATA = Path(__file__).resolve().parents[3] / ".." / "shared" / "data"
+
+
+@pytest.mark.skipif(not DATA.is_dir(), reason=f"recordings folder {DATA} absent")
+def test_export_from_a_recording_with_its_marker_set(tmp_path, capsys):
+    trc = DATA / "bmclab_walk1" / "walk1.trc"
+    out = tmp_path / "bmc.csv"
+    argv = [
+        "gait",
+        "export",
+        "--source",
+        str(trc),
+        "--markerset",
+        "bmclab",
+        "--model",
+        "robian16",
+        "--out",
+        str(out),
+        "--rate",
+        "50",
+    ]
+    assert main(argv) == 0
+    assert "recording walk1.trc" in capsys.readouterr().out
+    header, data = _read(out)
+    assert header == ["time", *contract.LEG_JOINTS] and data.shape == (351, 13)
+    assert np.all(np.isfinite(data))
+    knee = np.degrees(data[(data[:, 0] >= 2.4) & (data[:, 0] < 3.6), 4])  # left knee
+    assert 50 < knee.max() < 70

@@ -10,6 +10,12 @@ cycle after the right (a symmetric schedule); upper-body laws from the
 recording when it has upper-body markers, else from the normative gait.
 Timing is normalised: the cycle is time-scaled to the schedule's period.
 
+Offsets: hip rotation, ankle roll and trunk roll/yaw are taken about their
+means. Their offsets come from marker placement and model geometry (foot
+width, thigh-marker placement), not from the gait (they reach 10-20 deg and the
+joint limits in these trials), and a symmetric walk has zero-mean trunk roll
+and yaw; the raw IK stays in the laws' meta ("trial").
+
 Upright pelvis (as for the normative gait): the IK pelvis leans forward by its
 mean pitch over the cycles (the human pelvis tilt); the hip and lumbar pitch
 laws get that mean added so thighs and trunk keep their orientation in space
@@ -42,6 +48,8 @@ from robian_sim.gait.schedule import GaitLaws, build_schedule, model_laws
 
 #: Samples per cycle when averaging cycles.
 N_PHASE = 200
+#: Joint suffixes whose law is taken about its mean (module docstring).
+ZERO_MEAN = ("hip_yaw", "ankle_roll", "lumbar_roll", "lumbar_yaw")
 #: Default subject mass when the file has none [kg] (IK does not depend on it).
 DEFAULT_MASS = 75.0
 
@@ -266,6 +274,9 @@ def gait_from_recording(
     for j, n in enumerate(names):
         if n in coef:
             C[j], S[j] = coef[n], shift[n]
+    for j, n in enumerate(names):
+        if n in coef and n.endswith(ZERO_MEAN):
+            C[j, 0] = 0.0
     tilt = info["pelvis_pitch_mean"]
     # upright pelvis: thighs keep their orientation in space
     for side in contract.SIDES:
