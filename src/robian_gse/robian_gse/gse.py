@@ -26,24 +26,28 @@ horizontal force twice gives its masses' displacement, which follows the upper b
 centre of mass. What drifts is a DC bias in the input: a mass mismatch dM turns the
 vertical equation into q3'' = dM g / m4 (DESIGN item 7). The answers, in order:
 
-1. the initial state is the upper body's at the start: q = q0 (default 0, the centred
-   strokes), q' = 0 (the run starts from rest), and with ``tare_weight`` the vertical
-   equation balances the first sample's vertical force instead of M g (the mismatch
-   Fy(0) - M g is reported as ``weight_mismatch_N``), so a mass mismatch of the models
-   makes no drift;
-2. a weak centring term on the joint positions, q_i'' += -2 zeta w_c q_i' - w_c^2 (q_i -
-   q0_i): a second-order high-pass with corner w_c. The published q'' includes the term,
-   so the RPPP's wrench differs from the input by m times it: an equivalence error of
-   about 2 zeta w_c / w at frequency w. Measured on the synthetic gait motion (normalised
-   RMS error of Fx, Fy, Fz, Mx, My, Mz): w_c = 0.03 rad/s (the default, time constant
-   1 / (zeta w_c) = 48 s, longer than a run) costs 0.36, 0.18, 0.36, 0.80, 0.55, 0.36 %;
-   0.1 rad/s costs 0.6 to 2.5 %; 0.3 rad/s 1.8 to 6.7 %. So centring only tames slow
-   velocity offsets over long replays; it cannot hold a DC force bias b inside a stroke s
-   unless w_c >= sqrt(b / (m s)), which costs far more than the 2 % budget: a bias must
-   be removed at its source (point 1);
-3. the strokes are hard limits: a position beyond its stroke is clamped, its outward
-   velocity and acceleration zeroed, and the event counted (``clamps``).
-
+1. the initial state is the upper body's at the start (the run starts from rest):
+   q' = 0; q1, q3 from q0 (default 0); the horizontal masses where the first sample's
+   static moments put them (at rest, paper axes, platform frame: Mz' = m3 g q2 and
+   Mx' = -m5 g q4, so an upper body that starts leaning is matched from the first tick),
+   unless q0 is given explicitly; and with ``tare_weight`` the vertical equation
+   balances the first sample's vertical force instead of M g (the mismatch Fy(0) - M g
+   is reported as ``weight_mismatch_N``), so a mass mismatch of the models makes no drift;
+2. an optional centring term on the joint positions, q_i'' += -2 zeta w_c q_i' - w_c^2
+   (q_i - q_start_i): a second-order high-pass with corner w_c. The published q''
+   includes the term, so the RPPP's wrench differs from the input by m times it. It is
+   off by default (w_c = 0), because it costs more than it saves over a run:
+   * on the synthetic gait motion (robian_gse.synthetic) w_c = 0.03 rad/s costs 0.2 to
+     0.8 % normalised RMS error per component, 0.1 rad/s 0.6 to 2.5 %, 0.3 rad/s up to
+     6.7 %;
+   * on the realistic wrench of the built-in normative gait (robian_sim upper body,
+     7 s schedule, strokes 0.15 m) w_c = 0.03 rad/s leaves the four inputs within 0.4 %
+     but raises the coupled pitch moment's error from 14 % to 20 % and breaks the
+     periodicity of q2 (2.9 % of the stroke per cycle, the criterion is 2 %): the static
+     moment m3 g q2 must follow the upper body's lean, which a centring spring resists.
+   It cannot hold a DC force bias b inside a stroke s either, unless w_c >= sqrt(b / (m
+   s)), far beyond that budget; so it is meant for long replays only, and a bias must be
+   removed at its source (point 1);
 Bad input: a sample with a NaN/inf component, or a force beyond ``force_bound`` or a
 moment beyond ``moment_bound``, is rejected and counted, and the last valid input is
 held (the tick is still integrated and answered, so lockstep never stalls); a stamp that
@@ -58,7 +62,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robian_gse.rppp import GRAVITY, accelerations
-from robian_msgs_py.axes import gse_input_from_ros
+from robian_msgs_py.axes import gse_input_from_ros, wrench_ros_to_paper
 from robian_msgs_py.contract import CONTROL_RATE_HZ
 from robian_sim.params import RpppParams
 from robian_sim.rppp_model import YAW_RANGE
@@ -72,7 +76,7 @@ class GseConfig:
     """Settings of the online GSE.
 
     dt: nominal control tick [s]; centring_omega: corner w_c [rad/s] of the centring term
-    (0 disables it); centring_zeta: its damping ratio; centre_yaw: also centre q1;
+    (0, the default, disables it); centring_zeta: its damping ratio; centre_yaw: also centre q1;
     force_bound [N] / moment_bound [N m]: larger |components| are rejected as absurd;
     interpolation: "quadratic" (through the last three samples), "linear" (first-order
     hold) or "hold" (zero-order hold of the previous sample); tare_weight: balance the
@@ -81,7 +85,7 @@ class GseConfig:
     """
 
     dt: float = 1.0 / CONTROL_RATE_HZ
-    centring_omega: float = 0.03
+    centring_omega: float = 0.0
     centring_zeta: float = 0.7
     centre_yaw: bool = True
     force_bound: float = 2000.0
@@ -166,6 +170,23 @@ def state_derivative(
     return out
 
 
+def static_positions(wrench_ros: np.ndarray, params: RpppParams, q1: float = 0.0) -> np.ndarray:
+    """RPPP joint positions (4,) whose static wrench has the moments of wrench_ros.
+
+    At rest the horizontal masses' weights give, in paper axes and the platform frame
+    turned by q1, Mz' = m3 g q2 and Mx' = -m5 g q4_paper; so q2 = Mz' / (m3 g) and
+    q4 = -q4_paper = Mx' / (m5 g). wrench_ros: [Fx Fy Fz Mx My Mz] REP-103 [N, N m];
+    q1: platform angle [rad]. q1 and q3 are returned as q1 and 0 (a static wrench does
+    not fix them). Not clipped to the strokes.
+    """
+    wp = wrench_ros_to_paper(np.asarray(wrench_ros, dtype=float))
+    mx, mz = wp[3], wp[5]
+    c, s = math.cos(q1), math.sin(q1)
+    mxp = mx * c - mz * s
+    mzp = mx * s + mz * c
+    return np.array([q1, mzp / (params.m3 * GRAVITY), 0.0, mxp / (params.m5 * GRAVITY)])
+
+
 def _derivative_fast(
     x: np.ndarray,
     u: np.ndarray,
@@ -226,7 +247,8 @@ class Gse:
     """The online GSE: one call of step() per /torso/wrench sample.
 
     params: the RPPP (robian_sim.params.rppp_params, same file as the MuJoCo model);
-    config: GseConfig; q0: initial joint positions [rad, m] (default the centre).
+    config: GseConfig; q0: initial joint positions [rad, m] (default: q1 = q3 = 0 and the
+    horizontal sliders placed by the first sample's static moments, see static_positions).
     """
 
     def __init__(
@@ -234,6 +256,7 @@ class Gse:
     ) -> None:
         self.params = params
         self.config = GseConfig() if config is None else config
+        self.q0_given = q0 is not None
         self.q0 = np.zeros(4) if q0 is None else np.asarray(q0, dtype=float).copy()
         if self.q0.shape != (4,):
             raise ValueError(f"q0 must have 4 values, got shape {self.q0.shape}")
@@ -339,15 +362,24 @@ class Gse:
         return self._output(stamp_ns, valid)
 
     def _start(self, stamp_ns: int, w: np.ndarray | None) -> GseOutput:
-        """Initial state: q0 at rest; the weight from the first valid sample (tare)."""
-        self.x = np.zeros(8)
-        self.x[0::2] = self.q0
+        """Initial state at rest: q0 or the static positions; the tare of the weight."""
         mg = self.params.total_mass * GRAVITY
         if w is None:
             # No valid first sample: start from the mechanism's own static state.
             u = np.array([0.0, 0.0, mg, 0.0])
         else:
             u = gse_input_from_ros(w)
+            if not self.q0_given:
+                q = static_positions(w, self.params, self.q0[0])
+                self.q0[1], self.q0[3] = q[1], q[3]
+                over = np.abs(self.q0) > self.limits
+                if np.any(over):
+                    self.q0 = np.clip(self.q0, -self.limits, self.limits)
+                    self.counters.clamps += 1
+                    for i in np.flatnonzero(over):
+                        self.counters.clamps_by_joint[i] += 1
+        self.x = np.zeros(8)
+        self.x[0::2] = self.q0
         self.weight_mismatch_N = float(u[2] - mg)
         self.weight = float(u[2]) if (self.config.tare_weight and w is not None) else mg
         self._u = u

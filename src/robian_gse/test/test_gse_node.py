@@ -136,13 +136,15 @@ def test_gse_node_reproduces_motion_one_output_per_input(gse_process):
         _spin_until(node, lambda: len(order) >= N, "waiting for the burst's answers", proc)
         # A stamp going backwards: rejected, no answer.
         pub.publish(cv.wrench_msg(int(stamps[10]), frame, w[10]))
-        run_pub.publish(cv.string_msg("done"))
         _spin_until(
             node,
             lambda: any(d.get("rejected_stamp") == "1" for d in diags),
-            "waiting for the final diagnostics",
+            "waiting for the rejection to be reported",
             proc,
         )
+        # Only now end the run: run_state travels on another topic and could overtake.
+        run_pub.publish(cv.string_msg("done"))
+        _spin_until(node, lambda: proc.poll() is not None, "waiting for gse_node to exit")
         proc.wait(timeout=TIMEOUT_S)
         assert proc.returncode == 0, open(log_path).read()
         # Drain anything still in flight so an extra answer would be seen.
@@ -163,8 +165,9 @@ def test_gse_node_reproduces_motion_one_output_per_input(gse_process):
     np.testing.assert_array_equal(Q, q_core)
     np.testing.assert_array_equal(QD, qd_core)
     np.testing.assert_array_equal(QDD, qdd_core)
-    # And it reproduces the motion: the default centring pulls q by up to about 1e-3
-    # (rad, m) over 2.4 s; with centring off the error is 3e-7 (test_gse).
+    # And it reproduces the motion. The one held (NaN) tick leaves a velocity error of
+    # dt * dU / m that then integrates: about 6e-4 over the remaining 1.7 s; without it
+    # the error is 3e-7 (test_gse).
     assert np.abs(Q - q).max() < 2e-3
     final = diags[-1]
     assert final["rejected_nonfinite"] == "1"
