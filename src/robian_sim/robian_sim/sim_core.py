@@ -26,6 +26,13 @@ from robian_msgs_py import contract
 
 #: Foot bodies whose subtree (foot + toe) carries the sole's contact points.
 FOOT_BODIES = {"left": "left_foot", "right": "right_foot"}
+SIDE_ORDER = ("left", "right")
+#: MuJoCo warnings that mean the state was unstable and has been reset.
+_DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
 #: A pelvis tilt beyond this counts as a fall [rad] (DESIGN 7: 30 degrees).
 FALL_TILT_RAD = math.radians(30.0)
 #: A pelvis lower than this fraction of its standing height counts as a fall.
@@ -199,11 +206,13 @@ class Simulation:
         self._foot_body = {s: model.body(b).id for s, b in FOOT_BODIES.items()}
         self._foot_site = {s: model.site(f"{b}_sole").id for s, b in FOOT_BODIES.items()}
         self._foot_geoms: dict[str, set[int]] = {}
+        self._geom_side = np.full(model.ngeom, -1, dtype=int)  # geom -> SIDE_ORDER index
         for side, bid in self._foot_body.items():
             bodies = _subtree_bodies(model, bid)
             self._foot_geoms[side] = {
                 g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies
             }
+            self._geom_side[sorted(self._foot_geoms[side])] = SIDE_ORDER.index(side)
         self._gyro = self._sensor_adr("imu_gyro")
         self._accel = self._sensor_adr("imu_accel")
         self._inwalk_f = self._sensor_adr("embedding_force")
@@ -222,27 +231,20 @@ class Simulation:
         """Simulated time of the current tick [ns], exact (tick / rate)."""
         return round(self.tick * 1_000_000_000 / self.control_rate)
 
-    def reset_standing(self, q0: dict[str, float] | None = None) -> None:
-        """Neutral double stance with the soles just touching the ground.
+    def reset_standing(self) -> None:
+        """The neutral double stance at rest on the ground, servos holding it.
 
-        q0: optional joint positions [rad|m] by name (others 0).
+        robian_sim.models.standing_state: legs leaning so the CoM is over the
+        soles, the base settled on the contact springs and the servo set-points
+        including their static deflection, so tick 0 starts without a sway.
         """
+        from robian_sim.models import standing_state
+
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        if q0:
-            qadr, _ = _joint_indices(m, list(q0))
-            d.qpos[qadr] = list(q0.values())
-        d.qpos[self._base_qadr : self._base_qadr + 3] = [0.0, 0.0, 1.0]
-        d.qpos[self._base_qadr + 3 : self._base_qadr + 7] = [1.0, 0.0, 0.0, 0.0]
-        mujoco.mj_kinematics(m, d)
-        lowest = min(
-            d.geom_xpos[g][2] - m.geom_size[g][0]
-            for side in self._foot_geoms
-            for g in self._foot_geoms[side]
-            if m.geom_contype[g] or m.geom_conaffinity[g]
-        )
-        d.qpos[self._base_qadr + 2] -= lowest
-        self.hold_current_posture()
+        qpos, ctrl = standing_state(m)
+        d.qpos[:] = qpos
+        d.ctrl[:] = ctrl
         mujoco.mj_forward(m, d)
         self.standing_height = float(d.qpos[self._base_qadr + 2])
         self.tick = 0
@@ -280,49 +282,70 @@ class Simulation:
             d.ctrl[self._act] = d.qpos[qadr]
         mujoco.mj_step(m, d, nstep=self.substeps)
         self.tick += 1
-        if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
-            raise SimulationError(f"simulation diverged at t = {d.time:.4f} s (NaN state)")
-        bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
-        if bad:
-            raise SimulationError(f"simulation diverged at t = {d.time:.4f} s (bad qacc)")
+        # MuJoCo resets the state silently (with a warning counter) when it
+        # meets a NaN or huge value: a reset robot must not pass for a walk.
+        bad = sum(d.warning[w].number for w in _DIVERGENCE_WARNINGS)
+        if bad or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            names = [w.name for w in _DIVERGENCE_WARNINGS if d.warning[w].number]
+            raise SimulationError(
+                f"simulation diverged at tick {self.tick} (t = {self.time_ns * 1e-9:.4f} s): "
+                f"{', '.join(names) or 'NaN state'}"
+            )
 
     # ----------------------------------------------------------- observation
     def foot_contact(self) -> tuple[dict[str, np.ndarray], dict[str, float], dict[str, int]]:
         """Ground-on-foot wrench per foot, in the foot's sole frame about its sole site.
 
         Returns (wrench [Fx Fy Fz Mx My Mz] in the sole frame, total normal force
-        [N], number of loaded contact points).
+        [N], number of loaded contact points). Vectorised over the contacts:
+        with elliptic cones the contact-frame force is efc_force at the
+        contact's efc_address (what mj_contactForce returns, without a Python
+        call per contact).
         """
         m, d = self.model, self.data
-        f6 = np.zeros(6)
-        out_f = {s: np.zeros(3) for s in self._foot_geoms}
-        out_m = {s: np.zeros(3) for s in self._foot_geoms}
-        normal = dict.fromkeys(self._foot_geoms, 0.0)
-        loaded = dict.fromkeys(self._foot_geoms, 0)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            for side, geoms in self._foot_geoms.items():
-                if c.geom2 in geoms:
-                    sign = 1.0  # the force returned acts on geom2
-                elif c.geom1 in geoms:
-                    sign = -1.0
-                else:
-                    continue
+        n = d.ncon
+        wrench = {s: np.zeros(6) for s in SIDE_ORDER}
+        normal = dict.fromkeys(SIDE_ORDER, 0.0)
+        loaded = dict.fromkeys(SIDE_ORDER, 0)
+        if n == 0:
+            return wrench, normal, loaded
+        c = d.contact
+        side1 = self._geom_side[c.geom1[:n]]
+        side2 = self._geom_side[c.geom2[:n]]
+        fc = np.zeros((n, 6))
+        if m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC:
+            adr = c.efc_address[:n]
+            dim = c.dim[:n]
+            ok = adr >= 0
+            for j in range(6):
+                has = ok & (dim > j)
+                fc[has, j] = d.efc_force[adr[has] + j]
+            # dim 4 carries the torsional moment in slot 3; dim 6 adds rolling
+        else:
+            f6 = np.zeros(6)
+            for i in range(n):
                 mujoco.mj_contactForce(m, d, i, f6)
-                frame = c.frame.reshape(3, 3)
-                fw = sign * (frame.T @ f6[:3])
-                tw = sign * (frame.T @ f6[3:])
-                r = c.pos - d.site_xpos[self._foot_site[side]]
-                out_f[side] += fw
-                out_m[side] += np.cross(r, fw) + tw
-                if f6[0] > 1e-6:
-                    normal[side] += float(f6[0])
-                    loaded[side] += 1
-                break
-        wrench = {}
-        for side in self._foot_geoms:
-            rot = d.site_xmat[self._foot_site[side]].reshape(3, 3)
-            wrench[side] = np.concatenate([rot.T @ out_f[side], rot.T @ out_m[side]])
+                fc[i] = f6
+        frames = c.frame[:n].reshape(n, 3, 3)
+        fw = np.einsum("nji,nj->ni", frames, fc[:, :3])  # frame.T @ f: world force on geom2
+        tw = np.einsum("nji,nj->ni", frames, fc[:, 3:])
+        pos = c.pos[:n]
+        for k, side in enumerate(SIDE_ORDER):
+            sign = np.where(side2 == k, 1.0, np.where(side1 == k, -1.0, 0.0))
+            sel = sign != 0.0
+            if not sel.any():
+                continue
+            f = fw[sel] * sign[sel, None]
+            t = tw[sel] * sign[sel, None]
+            site = self._foot_site[side]
+            r = pos[sel] - d.site_xpos[site]
+            force = f.sum(axis=0)
+            moment = np.cross(r, f).sum(axis=0) + t.sum(axis=0)
+            rot = d.site_xmat[site].reshape(3, 3)
+            wrench[side] = np.concatenate([rot.T @ force, rot.T @ moment])
+            fn = fc[sel, 0]
+            normal[side] = float(fn[fn > 1e-6].sum())
+            loaded[side] = int(np.count_nonzero(fn > 1e-6))
         return wrench, normal, loaded
 
     def observe(self) -> Observation:

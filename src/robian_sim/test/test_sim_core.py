@@ -1,0 +1,126 @@
+"""The simulation core: ticks, foot contact wrenches, the embedded upper body, faults."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from robian_msgs_py import contract
+from robian_sim.sim_core import SimulationError, build_simulation, substeps_per_tick
+
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def robian():
+    sim, xml = build_simulation("robian16")
+    sim.reset_standing()
+    for _ in range(500):  # 1 s: settle on the springs
+        sim.step()
+    return sim, xml
+
+
+def _reference_foot_wrenches(sim) -> dict[str, np.ndarray]:
+    """The same wrenches the slow way: mj_contactForce per contact."""
+    m, d = sim.model, sim.data
+    out = {}
+    for side, geoms in sim._foot_geoms.items():
+        f_tot, m_tot = np.zeros(3), np.zeros(3)
+        site = sim._foot_site[side]
+        for i in range(d.ncon):
+            c = d.contact[i]
+            sign = 1.0 if c.geom2 in geoms else -1.0 if c.geom1 in geoms else 0.0
+            if not sign:
+                continue
+            f6 = np.zeros(6)
+            mujoco.mj_contactForce(m, d, i, f6)
+            fr = c.frame.reshape(3, 3)
+            f, t = sign * fr.T @ f6[:3], sign * fr.T @ f6[3:]
+            f_tot += f
+            m_tot += np.cross(c.pos - d.site_xpos[site], f) + t
+        rot = d.site_xmat[site].reshape(3, 3)
+        out[side] = np.r_[rot.T @ f_tot, rot.T @ m_tot]
+    return out
+
+
+def test_substeps_must_be_whole():
+    assert substeps_per_tick(0.001, 500.0) == 2
+    assert substeps_per_tick(0.0005, 250.0) == 8
+    with pytest.raises(ValueError, match="not a whole number"):
+        substeps_per_tick(0.001, 300.0)
+    with pytest.raises(ValueError, match="> 0"):
+        substeps_per_tick(0.0, 500.0)
+
+
+def test_standing_weight_carried_by_both_feet(robian):
+    sim, _ = robian
+    obs = sim.observe()
+    weight = float(np.sum(sim.model.body_mass)) * G
+    fz = obs.foot_wrench["left"][2] + obs.foot_wrench["right"][2]
+    assert fz == pytest.approx(weight, rel=0.01)
+    assert min(obs.foot_loaded_points.values()) >= 6
+    assert obs.time_ns == 500 * 2_000_000
+    assert obs.joint_names == contract.ROBIAN16_JOINT_STATES
+    assert np.all(np.isfinite(obs.q)) and np.all(np.isfinite(obs.effort))
+
+
+def test_vectorised_foot_wrench_equals_mj_contact_force(robian):
+    sim, _ = robian
+    fast, _, _ = sim.foot_contact()
+    slow = _reference_foot_wrenches(sim)
+    for side in ("left", "right"):
+        np.testing.assert_allclose(fast[side], slow[side], rtol=1e-9, atol=1e-9)
+
+
+def test_embedded_upper_body_at_rest_carries_its_weight(robian):
+    sim, _ = robian
+    from robian_sim.anthropometry import upper_part_mass
+
+    w = sim.embedded.wrench(np.zeros(13), np.zeros(13), np.zeros(13))
+    # contract sign: the lower limbs' wrench on the upper part, +m_upper g at rest
+    assert w[2] == pytest.approx(upper_part_mass(25.0) * G, rel=1e-9)
+    np.testing.assert_allclose(w[[0, 1]], 0.0, atol=1e-9)
+
+
+def test_commands_go_through_the_pd_and_unknown_joints_fail(robian):
+    sim, _ = robian
+    with pytest.raises(ValueError, match="not actuated"):
+        sim.apply_command(["lumbar_pitch"], np.zeros(1), np.zeros(1))
+    sim.apply_command(["rppp_slide_x"], np.array([0.02]), np.array([0.0]))
+    for _ in range(250):
+        sim.step()
+    i = sim.joint_names.index("rppp_slide_x")
+    assert sim.observe().q[i] == pytest.approx(0.02, abs=2e-3)
+
+
+def test_estop_damps_and_ignores_commands():
+    sim, _ = build_simulation("robian16", with_embedded=False)
+    sim.reset_standing()
+    sim.set_estop(True)
+    sim.apply_command(["rppp_slide_x"], np.array([0.05]), np.array([0.0]))
+    for _ in range(100):
+        sim.step()
+    i = sim.joint_names.index("rppp_slide_x")
+    assert abs(sim.observe().q[i]) < 0.01
+
+
+def test_divergence_is_an_error_not_nan():
+    sim, _ = build_simulation("robian16", with_embedded=False)
+    sim.reset_standing()
+    sim.data.qvel[:] = np.nan
+    with pytest.raises(SimulationError, match="diverged"):
+        sim.step()
+
+
+def test_lockstep_ticks_are_bit_reproducible():
+    def run() -> np.ndarray:
+        sim, _ = build_simulation("human25", with_embedded=False)
+        sim.reset_standing()
+        for _ in range(200):
+            sim.step()
+        o = sim.observe()
+        return np.r_[o.q, o.qd, o.foot_wrench["left"], o.foot_wrench["right"]]
+
+    a, b = run(), run()
+    assert a.tobytes() == b.tobytes()
