@@ -40,8 +40,13 @@ class WalkParams:
     first_step_length: the launching half step; n_steps: established steps
     (two cycles = 4); step_width: lateral distance of the feet's centres (None:
     the hip spacing); clearance: swing-foot lift (0.05 m worked in DESIGN 7.1);
-    swing_pitch: peak foot pitch in swing (toe down after lift-off, toe up before
-    touch-down, human-like); zmp_roll: heel-to-toe travel of the ZMP reference
+    toe_off_pitch: peak heel-up foot pitch around lift-off (the heel rises about the
+    forefoot hinge from pre_swing [s] before lift-off, as in the human's terminal
+    stance and pre-swing; the human foot reaches about 50-60 deg, Perry & Burnfield
+    2010, ch. 4 -- a little less here); heel_strike_pitch: peak toe-up pitch before
+    touch-down (the foot lands flat); toe_off_window: the heel-up bump ends this
+    share of the single support after lift-off; lift_exponents: exponents (a, b >= 3)
+    of the lift profile s^a (1 - s)^b; zmp_roll: heel-to-toe travel of the ZMP reference
     around the sole centre in single support (+/-); first_swing: "left"|"right"
     (the human laws of robian_sim.gait shift the weight onto the left foot and
     swing the right one first).
@@ -54,10 +59,11 @@ class WalkParams:
     n_steps: int = 4
     step_width: float | None = None
     clearance: float = 0.05
-    toe_off_pitch: float = math.radians(35.0)
+    toe_off_pitch: float = math.radians(45.0)
     heel_strike_pitch: float = math.radians(10.0)
     pre_swing: float = 0.08
     toe_off_window: float = 0.4
+    lift_exponents: tuple[float, float] = (3.0, 5.0)
     zmp_roll: float = 0.015
     first_swing: str = "right"
 
@@ -181,8 +187,11 @@ def foot_trajectories(
     heel-off, sliding to the heel by touch-down, so the heel rises about the
     forefoot (pre-swing) and the foot lands heel-low, flat. The pivot moves by
     minimum-jerk (Flash & Hogan, J. Neurosci. 1985) horizontally and by
-    clearance * 64 s^3 (1 - s)^3 vertically; the pitch is toe_off_pitch times a
-    bump over [lift - pre_swing, lift + 0.4 T_ss] minus heel_strike_pitch times a
+    clearance * s^a (1 - s)^b / peak vertically (a, b = lift_exponents; 3, 5 puts the
+    highest point at 3/8 of the swing: the human foot rises early in swing, Winter,
+    Phys. Ther. 72(1):45-53, 1992); the pitch is toe_off_pitch times a
+    bump over [lift - pre_swing, lift + toe_off_window T_ss] minus heel_strike_pitch
+    times a
     bump over [land - 0.4 T_ss, land]. Everything has zero velocity and
     acceleration at heel-off and at touch-down (C2 trajectories).
     """
@@ -214,7 +223,9 @@ def foot_trajectories(
             r_p = piv + (heel - piv) * b  # pivot ahead of the ankle, foot frame
             px = fs.x0 + piv + (fs.x1 + heel - fs.x0 - piv) * b
             py = fs.y0 + (fs.y1 - fs.y0) * b
-            pz = params.clearance * 64.0 * s**3 * (1.0 - s) ** 3
+            a, b_ = params.lift_exponents
+            peak = (a / (a + b_)) ** a * (b_ / (a + b_)) ** b_
+            pz = params.clearance * s**a * (1.0 - s) ** b_ / peak
             # ankle = pivot + Ry(th) (-r_p, 0, h_a)
             c, sn = np.cos(th), np.sin(th)
             pos[w, 0] = px + (-r_p) * c + geom.ankle_height * sn
