@@ -248,15 +248,22 @@ class Gse:
 
     params: the RPPP (robian_sim.params.rppp_params, same file as the MuJoCo model);
     config: GseConfig; q0: initial joint positions [rad, m] (default: q1 = q3 = 0 and the
-    horizontal sliders placed by the first sample's static moments, see static_positions).
+    horizontal sliders placed by the first sample's static moments, see static_positions);
+    static_start: force that placement on (with q0's q1, q3) or off (default: q0 is None).
     """
 
     def __init__(
-        self, params: RpppParams, config: GseConfig | None = None, q0: np.ndarray | None = None
+        self,
+        params: RpppParams,
+        config: GseConfig | None = None,
+        q0: np.ndarray | None = None,
+        static_start: bool | None = None,
     ) -> None:
         self.params = params
         self.config = GseConfig() if config is None else config
-        self.q0_given = q0 is not None
+        # static_start: place q2, q4 by the first sample's static moments (default: only
+        # when q0 is not given; q0's q1 and q3 are kept either way).
+        self.static_start = (q0 is None) if static_start is None else bool(static_start)
         self.q0 = np.zeros(4) if q0 is None else np.asarray(q0, dtype=float).copy()
         if self.q0.shape != (4,):
             raise ValueError(f"q0 must have 4 values, got shape {self.q0.shape}")
@@ -369,7 +376,7 @@ class Gse:
             u = np.array([0.0, 0.0, mg, 0.0])
         else:
             u = gse_input_from_ros(w)
-            if not self.q0_given:
+            if self.static_start:
                 q = static_positions(w, self.params, self.q0[0])
                 self.q0[1], self.q0[3] = q[1], q[3]
                 over = np.abs(self.q0) > self.limits
@@ -415,13 +422,15 @@ def integrate_stream(
     params: RpppParams,
     config: GseConfig | None = None,
     q0: np.ndarray | None = None,
+    static_start: bool | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Gse]:
     """Run the GSE over a whole stream offline (the same code as the node).
 
     stamps_ns: (N,) [ns]; wrenches_ros: (N, 6) REP-103 [N, N m]. Returns (q, qd, qdd) of
-    shape (N, 4) (rows of rejected stamps are NaN) and the Gse (for its counters).
+    shape (N, 4) (rows of rejected stamps are NaN) and the Gse (for its counters); q0 and
+    static_start as for Gse.
     """
-    gse = Gse(params, config, q0)
+    gse = Gse(params, config, q0, static_start)
     n = len(stamps_ns)
     out = np.full((3, n, 4), np.nan)
     for k in range(n):

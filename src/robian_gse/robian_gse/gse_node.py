@@ -13,9 +13,11 @@ tare absorbed, processing latency. If no input arrives for ``input_timeout`` s o
 time after the first, an input timeout is counted and reported (WARN).
 
 Parameters (all with defaults): params_file ("" = robian_sim's shipped file),
-control_rate [Hz], centring_omega [rad/s], centring_zeta, centre_yaw, force_bound [N],
-moment_bound [N m], interpolation, tare_weight, q0 [rad, m, m, m], diagnostics_every,
-input_timeout [s], exit_on_done (leave when /robian/run_state says done or aborted).
+body_mass [kg] (0 = the file's body.mass; set it like the simulator's), control_rate
+[Hz], centring_omega [rad/s], centring_zeta, centre_yaw, force_bound [N], moment_bound
+[N m], interpolation, tare_weight, q0 [rad, m, m, m], static_start (place q2, q4 by the
+first sample's static moments instead of q0's), diagnostics_every, input_timeout [s],
+exit_on_done (leave when /robian/run_state says done or aborted).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from robian_sim.params import load_params, rppp_params
 NODE_NAME = "gse_node"
 PARAMETERS = (
     "params_file",
+    "body_mass",
     "control_rate",
     "centring_omega",
     "centring_zeta",
@@ -46,6 +49,7 @@ PARAMETERS = (
     "interpolation",
     "tare_weight",
     "q0",
+    "static_start",
     "diagnostics_every",
     "input_timeout",
     "exit_on_done",
@@ -59,6 +63,7 @@ class GseNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         d = GseConfig()
         self.declare_parameter("params_file", "")
+        self.declare_parameter("body_mass", 0.0)
         self.declare_parameter("control_rate", contract.CONTROL_RATE_HZ)
         self.declare_parameter("centring_omega", d.centring_omega)
         self.declare_parameter("centring_zeta", d.centring_zeta)
@@ -68,6 +73,7 @@ class GseNode(Node):
         self.declare_parameter("interpolation", d.interpolation)
         self.declare_parameter("tare_weight", d.tare_weight)
         self.declare_parameter("q0", [0.0, 0.0, 0.0, 0.0])
+        self.declare_parameter("static_start", True)
         self.declare_parameter("diagnostics_every", 250)
         self.declare_parameter("input_timeout", 2.0)
         self.declare_parameter("exit_on_done", True)
@@ -87,11 +93,14 @@ class GseNode(Node):
             tare_weight=bool(p["tare_weight"]),
         )
         data = load_params(p["params_file"] or None)
-        self.params = rppp_params(data)
+        # The same RPPP as the simulated one: robian_sim builds it from this file and the
+        # body mass of the run (the upper part's mass scales with it).
+        mass = float(p["body_mass"])
+        self.params = rppp_params(data, body_mass=mass if mass > 0.0 else None)
         q0 = np.asarray(p["q0"], dtype=float)
         if q0.shape != (4,):
             raise ValueError(f"q0 must have 4 values (RPPP_JOINTS), got {p['q0']!r}")
-        self.gse = Gse(self.params, config, q0)
+        self.gse = Gse(self.params, config, q0, static_start=bool(p["static_start"]))
         self.diag_every = int(p["diagnostics_every"])
         if self.diag_every < 1:
             raise ValueError(f"diagnostics_every = {self.diag_every} must be >= 1")
