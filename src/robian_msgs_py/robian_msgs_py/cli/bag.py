@@ -163,8 +163,10 @@ def main(argv: list[str], prog: str) -> int:
                     help="lockstep: outputs that must carry each tick's stamp")  # fmt: skip
     pl.add_argument("--timeout", type=float, default=None, metavar="S",
                     help="lockstep: seconds to wait for one tick's outputs")  # fmt: skip
-    pl.add_argument("--wait-subscribers", type=float, default=5.0, metavar="S",
-                    help="seconds to wait for subscribers to match before playing")  # fmt: skip
+    pl.add_argument("--trigger", nargs="+", default=None, metavar="TOPIC",
+                    help="lockstep: wait only after ticks with one of these topics")  # fmt: skip
+    pl.add_argument("--wait-matched", type=int, default=0, metavar="N",
+                    help="wait until each publisher has N matched subscriptions")  # fmt: skip
     args = p.parse_args(argv)
     if args.cmd is None:
         p.print_help()
