@@ -48,12 +48,16 @@ class GaitPlayerNode(Node):
             contract.RUN_STATE.qos.to_rclpy(),
         )
         self.finished = False
+        self.started = False
         self.get_logger().info(
             f"{model}, pattern {pattern}, {self.player.duration:.2f} s schedule"
         )
 
     def _on_state(self, msg) -> None:
         stamp = cv.time_to_ns(msg.header.stamp)
+        if not self.started:
+            self.player.start_from(stamp * 1e-9, dict(zip(msg.name, msg.position, strict=True)))
+            self.started = True
         for topic, tg in self.player.targets(stamp * 1e-9).items():
             self.pubs[topic].publish(cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd))
 
