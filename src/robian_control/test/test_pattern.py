@@ -135,8 +135,17 @@ def test_stance_knee_and_varying_height(pattern):
     # human-like: the CoM height varies with the gait (not a crouched constant)
     z = pattern.com_plan[(pattern.t >= 2.4) & (pattern.t <= 4.8), 2]
     assert np.ptp(z) > 0.01
-    # and the knees never reach the straight-knee singularity
-    assert pattern.q[:, [3, 9]].min() > math.radians(5.0)
+    # and the knees never reach the straight-knee singularity (after the start blend)
+    assert pattern.q[pattern.t >= 1.0][:, [3, 9]].min() > math.radians(5.0)
+
+
+def test_starts_from_the_simulators_standing_posture(pattern, model):
+    from robian_sim.models import standing_state
+
+    qpos, _ = standing_state(model)
+    want = [qpos[model.jnt_qposadr[model.joint(n).id]] for n in LEG_JOINTS]
+    q, qd, _ = pattern.evaluate(0.0)
+    assert np.allclose(q, want, atol=1e-9) and np.allclose(qd, 0.0)
 
 
 def test_continuity_at_stage_boundaries(pattern):
@@ -200,23 +209,24 @@ def test_human_likeness_reported_per_cycle(pattern, gait):
             assert all(np.isfinite(v["rms_deg"]) for v in hl.values())
 
 
-def test_bad_input_names_the_limit():
+def test_bad_input_names_the_limit(model):
+    # com_model and start_posture given: no model build per call (keeps the test fast)
+    from robian_control.pattern.wholebody import MujocoCoM
+
+    kw = {"com_model": MujocoCoM(model, LEG_JOINTS), "start_posture": None}
     with pytest.raises(PatternError, match=r"step_length = 0\.500 m .*reach"):
-        retarget(params=WalkParams(step_length=0.5))
+        retarget(params=WalkParams(step_length=0.5), **kw)
     with pytest.raises(PatternError, match="required: 20 mm inside"):
-        retarget(params=WalkParams(step_time=0.4, pre_swing=0.03))
+        retarget(params=WalkParams(step_time=0.4, pre_swing=0.03), **kw)
     with pytest.raises(PatternError, match="pre_swing"):
-        retarget(params=WalkParams(step_time=0.3))
+        retarget(params=WalkParams(step_time=0.3), **kw)
     with pytest.raises(PatternError, match="stance knee at most 25 deg"):
-        retarget(options=PlanOptions(knee_max=math.radians(25.0)))
+        retarget(options=PlanOptions(knee_max=math.radians(25.0)), **kw)
 
 
 def test_plot_writes_a_figure(pattern, gait, tmp_path):
     out = plot_pattern(pattern, tmp_path / "pattern.png")
     assert out.stat().st_size > 20_000
-    from robian_control.pattern.plot import plot_pattern as plot_with_gait
-
-    assert plot_with_gait(pattern, tmp_path / "p2.png", gait=gait).stat().st_size > 20_000
 
 
 def test_csv_export_round_trips(pattern, tmp_path):

@@ -64,7 +64,9 @@ class PlanOptions:
     the human CoM's vertical acceleration stays within about +/-0.3 g in walking,
     Winter 2009, ch. 5 -- we take 0.2 g);
     zmp_margin: required ZMP distance inside the sole in single support [m]
-    (hrpsys emergency check, DESIGN 7); com_tol: whole-body CoM tolerance [m].
+    (hrpsys emergency check, DESIGN 7); com_tol: whole-body CoM tolerance [m];
+    iterations: CoM-height / LQ / pelvis-correction rounds; start_blend: duration [s]
+    of the positioning blend from the start posture.
     """
 
     dt: float = 0.005
@@ -75,6 +77,7 @@ class PlanOptions:
     zmp_margin: float = 0.020
     com_tol: float = 0.005
     iterations: int = 4
+    start_blend: float = 1.0
 
 
 @dataclass
@@ -311,6 +314,57 @@ def _ik_all(geom: LegGeometry, pelvis: np.ndarray, feet: dict[str, FootTrajector
     return np.hstack([ql, qr])
 
 
+def standing_legs() -> np.ndarray:
+    """Leg angles [rad] of robian_sim's neutral standing state (the simulator's reset)."""
+    try:
+        from robian_sim.models import standing_state  # type: ignore[attr-defined]
+
+        try:
+            from robian_sim.models.builder import build_model
+        except ImportError:  # pragma: no cover
+            return np.zeros(12)
+        m = build_model("robian16")
+        qpos, _ = standing_state(m)
+        return np.array([qpos[m.jnt_qposadr[m.joint(n).id]] for n in LEG_JOINTS])
+    except ImportError:
+        return np.zeros(12)
+
+
+def _blend_from(
+    q_start: np.ndarray,
+    t: np.ndarray,
+    q: np.ndarray,
+    pelvis: np.ndarray,
+    com_plan: np.ndarray,
+    feet: dict[str, FootTrajectory],
+    geom: LegGeometry,
+    model: Any,
+    t_blend: float,
+):
+    """Positioning from q_start: q = q_start + (q_pattern - q_start) s(t / t_blend).
+
+    Like the human laws' positioning (neutral stance -> initial posture), slow and in
+    double stance (the pattern itself barely moves then: the LQ's preview starts the
+    weight shift a few millimetres early); the pelvis follows from the left leg's
+    forward kinematics and the planned CoM is the robot's own over this blend.
+    """
+    from robian_control.pattern.footsteps import smoothstep
+    from robian_control.pattern.ik import leg_fk
+
+    m = t < t_blend
+    s = smoothstep(t[m] / t_blend)[:, None]
+    q = q.copy()
+    q[m] = q_start + (q[m] - q_start) * s
+    eye = np.broadcast_to(np.eye(3), (int(m.sum()), 3, 3))
+    ankle, _ = leg_fk(geom, "left", np.zeros((int(m.sum()), 3)), eye, q[m, :6])
+    pelvis = pelvis.copy()
+    pelvis[m] = feet["left"].pos[m] - ankle
+    com_act = model.com(pelvis, q)
+    com_plan = com_plan.copy()
+    com_plan[m] = com_act[m]
+    return q, pelvis, com_plan, com_act
+
+
 def default_com_model(geom: LegGeometry):
     """MujocoCoM of robian_sim's robian16 if it can be built, else the LumpedCoM draft."""
     try:
@@ -331,6 +385,7 @@ def retarget(
     com_model: Any = None,
     options: PlanOptions | None = None,
     stages: tuple[tuple[str, float, float], ...] = DEFAULT_STAGES,
+    start_posture: Any = "standing",
 ) -> RetargetedPattern:
     """Build the retargeted walking pattern.
 
@@ -355,6 +410,16 @@ def retarget(
     feet = foot_trajectories(t, steps, start, params, geom)
     zref = zmp_reference(t, steps, start, params, geom, stages)
     model = com_model if com_model is not None else default_com_model(geom)
+    if isinstance(start_posture, str):
+        if start_posture != "standing":
+            raise PatternError(
+                f"start_posture must be 'standing', None or 12 angles, got {start_posture!r}"
+            )
+        start_posture = standing_legs()
+    if start_posture is not None and np.shape(start_posture) != (12,):
+        raise PatternError(
+            f"start_posture needs 12 leg angles, got shape {np.shape(start_posture)}"
+        )
 
     n = len(t)
     pelvis = np.zeros((n, 3))
@@ -378,6 +443,18 @@ def retarget(
             q = _ik_all(geom, pelvis, feet)
             com_act = model.com(pelvis, q)
     com_plan = np.column_stack([c_xy, z_plan])
+    if start_posture is not None:
+        q, pelvis, com_plan, com_act = _blend_from(
+            np.asarray(start_posture, dtype=float),
+            t,
+            q,
+            pelvis,
+            com_plan,
+            feet,
+            geom,
+            model,
+            min(opts.start_blend, stages[0][2]),
+        )
     zmp_plan = cart_table_zmp(com_plan[:, :2], com_plan[:, 2], dt)
     pat = RetargetedPattern(
         t=t,
@@ -479,7 +556,10 @@ def pattern_report(pat: RetargetedPattern) -> dict[str, Any]:
         "zmp_margin_hull_min_m": float(np.nanmin(mg["hull"])),
         "zmp_ref_error_max_m": float(np.max(np.abs(pat.zmp_plan - pat.zmp_ref_grid))),
         "stance_knee_max_deg": math.degrees(stance_knee(pat)),
-        "knee_min_deg": math.degrees(float(np.min(pat.q[:, [3, 9]]))),
+        # over the IK-made part (the start posture may have straight knees)
+        "knee_min_deg": math.degrees(
+            float(np.min(pat.q[pat.t >= pat.options.start_blend][:, [3, 9]]))
+        ),
         "com_error_max_m": float(np.max(err)),
         "com_lateral_sway_m": float(np.ptp(pat.com_plan[walk, 1]) / 2),
     }
