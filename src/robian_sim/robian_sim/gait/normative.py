@@ -18,11 +18,14 @@ robian_sim.gait.derive_normative ../shared/data``):
 - **Neck and thorax pitch**: no recording has head markers or a mid-trunk
   marker, so they are held at zero (the head rides on the upper trunk).
 
-The resulting peaks agree with the published adult norms the tests check
-(Perry & Burnfield 2010, Gait Analysis, 2nd ed., ch. 4-6; Winter 2009, App. A):
-knee 10 deg at heel strike, 25 deg in loading response at 12 % of the cycle,
-60 deg at 67 % in swing; hip 31 deg flexion at heel strike, 12 deg extension
-at 49 %; ankle 18 deg plantarflexion at 61 %.
+The resulting laws (6 harmonics, after the corrections below) have the peaks
+of the published adult norms the tests check (robian_sim.gait.norms: Perry &
+Burnfield 2010, Gait Analysis, 2nd ed.; Kadaba et al. 1990): knee 10 deg at
+heel strike, 24.7 deg in loading response (12 % of the cycle), 60.2 deg in
+swing (67 %); hip (against the CGM pelvis) 31.4 deg flexion, 12.5 deg
+extension (49 %); ankle (zero = sole level in mid-stance, see Feet below)
+12.3 deg plantarflexion after toe-off, 19.6 deg dorsiflexion in terminal
+stance (16.0 and 15.9 deg in the CGM2.4 ankle convention).
 
 Harmonics: HARMONICS = 6. The maximum fit error of the mean cycles is then
 below 1 deg for every law but ankle dorsiflexion (1.7 deg at push-off); more
@@ -49,6 +52,12 @@ in space and the step is unchanged. Hip internal/external rotation is taken
 about its mean: the transverse offset of marker-based hip angles is dominated
 by thigh-marker placement (it is -12 deg here, toes-out), and the feet of a
 robot reference should point forwards.
+
+Feet: normative_gait offsets each ankle pitch law so the sole lies level in
+mid-stance (schedule.flatten_feet; 3.8 deg more dorsiflexion here, the CGM
+sole pointing 3.8 deg toes-down in mid-stance on the manikin's chain): the CGM
+ankle zero follows its foot markers and static offset, and a robot reference
+wants its sole flat on the ground.
 """
 
 from __future__ import annotations

@@ -25,7 +25,10 @@ the ASIS and PSIS, as in the Helen Hayes / Plug-in Gait / CGM convention of
 Kadaba 1990): thigh inclination to the vertical plus the mean anterior tilt of
 the ASIS-PSIS line. Labs place the pelvis markers differently (the Rajagopal
 trial's ASIS and PSIS lie level, CGM2.4's tilt 6 deg, BMClab's 10 deg), so the
-model's pelvis frame is not used for this check.
+model's pelvis frame is not used for this check. Ankle angles are checked as
+the laws deliver them: zero with the sole level in mid-stance
+(schedule.flatten_feet), the robot's convention, close to the clinical one
+(foot flat, shank vertical = 0) that the static offsets of Plug-in Gait/CGM aim at.
 """
 
 from __future__ import annotations

@@ -16,6 +16,9 @@ width, thigh-marker placement), not from the gait (they reach 10-20 deg and the
 joint limits in these trials), and a symmetric walk has zero-mean trunk roll
 and yaw; the raw IK stays in the laws' meta ("trial").
 
+Feet: each ankle pitch law is offset so the sole lies level in mid-stance
+(schedule.flatten_feet), as for the normative gait.
+
 Upright pelvis (as for the normative gait): the IK pelvis leans forward by its
 mean pitch over the cycles (the human pelvis tilt); the hip and lumbar pitch
 laws get that mean added so thighs and trunk keep their orientation in space
@@ -44,7 +47,7 @@ from robian_sim.gait.readers import (
     read_trc,
     to_rep103,
 )
-from robian_sim.gait.schedule import GaitLaws, build_schedule, model_laws
+from robian_sim.gait.schedule import GaitLaws, build_schedule, flatten_feet, model_laws
 
 #: Samples per cycle when averaging cycles.
 N_PHASE = 200
@@ -283,6 +286,7 @@ def gait_from_recording(
         C[names.index(f"{side}_hip_pitch"), 0] += tilt
     if not trial.markerset.lower_limb_only:
         C[names.index("lumbar_pitch"), 0] += tilt
+    feet = flatten_feet(names, C, S)
     src = (
         f"recording {Path(path).name} (marker set {trial.markerset.name}, IK on human25 at "
         f"{trial.ikm.height:.2f} m; legs from its cycles"
@@ -292,6 +296,10 @@ def gait_from_recording(
     report = list(trial.report)
     report.append(f"cycles: left {info['cycles']['left']}, right {info['cycles']['right']}")
     report.append(f"mean pelvis pitch {np.degrees(tilt):.1f} deg (added to hip pitch)")
+    report.append(
+        "sole level in mid-stance: ankle pitch offsets "
+        + ", ".join(f"{k} {np.degrees(v):+.1f} deg" for k, v in feet.items())
+    )
     laws = build_schedule(
         names,
         C,

@@ -47,6 +47,36 @@ from robian_sim.gait import fourier
 WEIGHT_SHIFT_DEG = 2.0
 
 
+#: Part of the cycle (from the limb's heel strike) when the sole lies flat on the
+#: ground: from the end of loading response to heel rise, about 12-31 % of the
+#: cycle (Perry & Burnfield 2010, ch. 1 gait phases); 15-30 % keeps clear of both.
+FOOT_FLAT_WINDOW = (0.15, 0.30)
+
+
+def flatten_feet(joint_names, coef: np.ndarray, shift: np.ndarray) -> dict[str, float]:
+    """Offset each ankle pitch law so the sole is level in mid-stance; returns the offsets.
+
+    The zero of a recorded ankle angle depends on where a protocol puts its heel
+    and toe markers (and on the model's foot), not on the gait; a robot
+    reference wants its sole flat while the foot is flat on the ground. With an
+    upright pelvis the sole's pitch in space is, in the sagittal plane, the sum
+    hip_pitch + knee_pitch + ankle_pitch; its mean over FOOT_FLAT_WINDOW is
+    subtracted from the ankle law's constant term. coef is modified in place.
+    Returns side -> offset subtracted [rad].
+    """
+    names = list(joint_names)
+    out = {}
+    ph = np.linspace(FOOT_FLAT_WINDOW[0], FOOT_FLAT_WINDOW[1], 31)
+    for side in contract.SIDES:
+        idx = [names.index(f"{side}_{j}") for j in ("hip_pitch", "knee_pitch", "ankle_pitch")]
+        sh = float(shift[idx[1]])
+        q, _, _ = fourier.evaluate(coef[idx], ph - sh, 1.0, shift[idx])
+        off = float(np.mean(q.sum(axis=1)))
+        coef[idx[2], 0] -= off
+        out[side] = off
+    return out
+
+
 @dataclass(frozen=True)
 class Stage:
     """One stage of the schedule: name, start and end time [s]."""
@@ -320,7 +350,12 @@ def normative_gait(
     from robian_sim.gait.normative import CURVES_DEG, HARMONICS, SOURCE, cycle_laws
 
     names, coef, shift = cycle_laws()
-    meta = {"harmonics": HARMONICS, "pelvis_tilt_offset": np.radians(CURVES_DEG["pelvis_tilt"][0])}
+    feet = flatten_feet(names, coef, shift)
+    meta = {
+        "ankle_flat_offset": feet,
+        "harmonics": HARMONICS,
+        "pelvis_tilt_offset": np.radians(CURVES_DEG["pelvis_tilt"][0]),
+    }
     laws = build_schedule(names, coef, shift, period, stand_s, SOURCE, meta=meta)
     return model_laws(laws, model)
 
