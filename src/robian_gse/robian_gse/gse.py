@@ -296,40 +296,41 @@ class Gse:
         )
 
     def _validate(self, w: np.ndarray) -> bool:
-        if w.shape != (6,) or not np.all(np.isfinite(w)):
+        # Plain floats: on a 6-vector numpy's per-call overhead is most of the cost.
+        v = w.tolist()
+        if len(v) != 6 or not all(math.isfinite(c) for c in v):
             self.counters.rejected_nonfinite += 1
             return False
-        if np.any(np.abs(w[:3]) > self.config.force_bound) or np.any(
-            np.abs(w[3:]) > self.config.moment_bound
-        ):
+        fb, mb = self.config.force_bound, self.config.moment_bound
+        if max(abs(c) for c in v[:3]) > fb or max(abs(c) for c in v[3:]) > mb:
             self.counters.rejected_bound += 1
             return False
         return True
 
-    def _clamp(self) -> np.ndarray:
-        """Clamp positions to the strokes; returns the mask of clamped joints."""
+    def _clamp(self) -> None:
+        """Clamp positions to the strokes (outward velocity zeroed), counting each event."""
         x = self.x
-        q, qd = x[0::2], x[1::2]
+        q = x[0::2]
         over = np.abs(q) > self.limits
-        if np.any(over):
+        if over.any():
             side = np.sign(q)
-            q = np.where(over, side * self.limits, q)
-            qd = np.where(over & (qd * side > 0), 0.0, qd)
-            x[0::2], x[1::2] = q, qd
+            qd = x[1::2]
+            x[0::2] = np.where(over, side * self.limits, q)
+            x[1::2] = np.where(over & (qd * side > 0), 0.0, qd)
             self.counters.clamps += 1
             for i in np.flatnonzero(over):
                 self.counters.clamps_by_joint[i] += 1
-        # A joint resting on its stop with the law pushing outward is held there too.
-        at_stop = np.abs(q) >= self.limits
-        return at_stop
 
     def _output(self, stamp_ns: int, valid: bool) -> GseOutput:
         x = self.x
         q, qd = x[0::2].copy(), x[1::2].copy()
         qdd = self._f(x, self._u)[1::2]
+        # A joint resting on its stop with the law pushing outward is held there.
         at_stop = np.abs(q) >= self.limits
-        qdd = np.where(at_stop & (qdd * np.sign(q) > 0), 0.0, qdd)
-        return GseOutput(stamp_ns, q, qd, qdd, valid, bool(np.any(at_stop)))
+        clamped = bool(at_stop.any())
+        if clamped:
+            qdd = np.where(at_stop & (qdd * np.sign(q) > 0), 0.0, qdd)
+        return GseOutput(stamp_ns, q, qd, qdd, valid, clamped)
 
     # ------------------------------------------------------------------
     def step(self, stamp_ns: int, wrench_ros: np.ndarray) -> GseOutput | None:
