@@ -27,6 +27,8 @@ from robian_msgs_py.cli.common import CliError
 #: Discovery takes 60-225 ms on this kind of machine (DESIGN section 8); the
 #: margin covers a loaded machine.
 DEFAULT_DISCOVERY_WAIT_S = 3.0
+#: Default --spin-time of the listing verbs [s] (ros2cli: 0.5 s with its daemon).
+DEFAULT_SPIN_TIME_S = 1.0
 #: Graph polling period [s].
 POLL_S = 0.02
 
@@ -87,13 +89,15 @@ def _graph_snapshot(node) -> tuple:
     return topics, nodes
 
 
-def wait_for_discovery(node, spin_time: float, settle: float = 0.25, extra: float = 2.0) -> None:
+def wait_for_discovery(node, spin_time: float, settle: float = 0.5, extra: float = 2.0) -> None:
     """Let discovery run: at least spin_time [s], then until the graph has not changed
     for settle [s], at most spin_time + extra [s].
 
-    ros2cli spins a fixed time (its --spin-time); waiting for a quiet graph as
-    well keeps `list` complete on a loaded machine without slowing it down on
-    an idle one.
+    ros2cli spins a fixed time (its --spin-time) and relies on its daemon;
+    without a daemon a fresh participant learns of the others only as they
+    re-announce themselves, which on a loaded machine can take over a second,
+    so waiting for a quiet graph as well keeps `list` more complete. It cannot
+    be a guarantee: scripts that need a given node or topic should poll.
     """
     start = time.monotonic()
     last = _graph_snapshot(node)

@@ -25,7 +25,10 @@ def main(argv: list[str], prog: str) -> int:
     lp.add_argument("-a", "--all", action="store_true", help="display all nodes, hidden ones too")
     lp.add_argument("-c", "--count-nodes", action="store_true", help="only count the nodes")
     lp.add_argument(
-        "--spin-time", type=graph.positive_float, default=0.5, help="discovery time [s]"
+        "--spin-time",
+        type=graph.positive_float,
+        default=graph.DEFAULT_SPIN_TIME_S,
+        help="discovery time [s]",
     )
     args = p.parse_args(argv)
     with graph.cli_node("node") as node:

@@ -10,6 +10,7 @@ timestamps (see HzMeter).
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections import deque
 
@@ -41,7 +42,10 @@ def _list_args(p) -> None:
         "--include-hidden-topics", action="store_true", help="consider hidden topics as well"
     )
     p.add_argument(
-        "--spin-time", type=graph.positive_float, default=0.5, help="discovery time [s]"
+        "--spin-time",
+        type=graph.positive_float,
+        default=graph.DEFAULT_SPIN_TIME_S,
+        help="discovery time [s]",
     )
 
 
@@ -72,7 +76,10 @@ def _info_args(p) -> None:
         "-v", "--verbose", action="store_true", help="print node names, types and QoS of endpoints"
     )
     p.add_argument(
-        "--spin-time", type=graph.positive_float, default=0.5, help="discovery time [s]"
+        "--spin-time",
+        type=graph.positive_float,
+        default=graph.DEFAULT_SPIN_TIME_S,
+        help="discovery time [s]",
     )
 
 
@@ -154,6 +161,7 @@ def _format(value, args) -> str:
 
 def _echo(args) -> int:
     import rclpy
+    from rclpy.event_handler import SubscriptionEventCallbacks
 
     start = time.monotonic()
     qos = graph.qos_from_args(args)  # bad options fail before any waiting
@@ -178,7 +186,15 @@ def _echo(args) -> int:
             received += 1
             print(_format(graph.select_field(msg, field), args), flush=True)
 
-        node.create_subscription(msg_class, topic, on_message, qos)
+        # Our own handler instead of rcl's warning: the error below then says why
+        # nothing arrived, in one line.
+        incompatible: list[str] = []
+
+        def on_incompatible(event) -> None:
+            incompatible.append(_policy_name(event.last_policy_kind))
+
+        events = SubscriptionEventCallbacks(incompatible_qos=on_incompatible)
+        node.create_subscription(msg_class, topic, on_message, qos, event_callbacks=events)
         executor = rclpy.executors.SingleThreadedExecutor(context=node.context)
         executor.add_node(node)
         try:
@@ -190,8 +206,28 @@ def _echo(args) -> int:
         finally:
             executor.shutdown()
     if args.once and not received:
-        raise CliError(f"no message on {topic!r} within {args.timeout:g} s")
+        why = (
+            f" (the publisher offers an incompatible QoS: {incompatible[-1]})"
+            if incompatible
+            else ""
+        )
+        raise CliError(f"no message on {topic!r} within {args.timeout:g} s{why}")
+    if incompatible:
+        print(
+            f"warning: a publisher on {topic!r} offers an incompatible QoS ({incompatible[-1]})",
+            file=sys.stderr,
+        )
     return 0
+
+
+def _policy_name(kind) -> str:
+    """The QoS policy's name (DURABILITY, RELIABILITY, ...) of an incompatibility event."""
+    from rclpy.qos import QoSPolicyKind
+
+    try:
+        return QoSPolicyKind(getattr(kind, "value", kind)).name
+    except ValueError:
+        return str(kind)
 
 
 # --------------------------------------------------------------------------
