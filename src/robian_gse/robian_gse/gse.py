@@ -48,6 +48,9 @@ vertical equation into q3'' = dM g / m4 (DESIGN item 7). The answers, in order:
    It cannot hold a DC force bias b inside a stroke s either, unless w_c >= sqrt(b / (m
    s)), far beyond that budget; so it is meant for long replays only, and a bias must be
    removed at its source (point 1);
+3. the strokes are hard limits: a position beyond its stroke is clamped, its outward
+   velocity and acceleration zeroed, and the event counted (``clamps``, per joint).
+
 Bad input: a sample with a NaN/inf component, or a force beyond ``force_bound`` or a
 moment beyond ``moment_bound``, is rejected and counted, and the last valid input is
 held (the tick is still integrated and answered, so lockstep never stalls); a stamp that
