@@ -136,3 +136,13 @@ def test_missing_markers_are_listed():
     m = read_trc(BMC / "walk1.trc")
     with pytest.raises(MarkerSetError, match="C7, R.Shoulder"):
         m.require(["L.ASIS", "C7", "R.Shoulder"])
+
+
+def test_double_support_of_the_c3d_events_is_the_normative_constant():
+    from robian_sim.gait.normative import DOUBLE_SUPPORT_FRACTION
+
+    m, _ = read_c3d(C3D)
+    kind = {"Foot Strike": ev.HEEL_STRIKE, "Foot Off": ev.TOE_OFF}
+    e = [ev.GaitEvent(s, kind[k], t, "c3d") for s, k, t in m.meta["events"]]
+    assert ev.double_support_fraction(e) == pytest.approx(DOUBLE_SUPPORT_FRACTION, abs=5e-4)
+    assert ev.double_support_fraction(e[:2]) is None

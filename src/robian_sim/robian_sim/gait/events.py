@@ -154,3 +154,32 @@ def cycles(events: list[GaitEvent], side: str, max_s: float = 2.0) -> list[tuple
     """Gait cycles of one foot: consecutive heel strikes (t0, t1) [s], at most max_s apart."""
     hs = [e.time for e in events if e.side == side and e.kind == HEEL_STRIKE]
     return [(a, b) for a, b in zip(hs[:-1], hs[1:], strict=True) if b - a <= max_s]
+
+
+def double_support_fraction(events: list[GaitEvent]) -> float | None:
+    """Share of the gait cycle with both feet on the ground (two transfers per cycle).
+
+    For each cycle of either foot (heel strike to heel strike): the time from its
+    heel strike to the other foot's next toe-off, plus the time from the other
+    foot's heel strike to this foot's next toe-off, over the cycle's length;
+    the mean over complete cycles. None when no cycle has all four events.
+    """
+    out = []
+    for side, other in (("right", "left"), ("left", "right")):
+        for t0, t1 in cycles(events, side):
+
+            def first(s, kind, after, before=t1):
+                ts = [
+                    e.time
+                    for e in events
+                    if e.side == s and e.kind == kind and after < e.time <= before
+                ]
+                return ts[0] if ts else None
+
+            to_o = first(other, TOE_OFF, t0)
+            hs_o = first(other, HEEL_STRIKE, t0)
+            to_s = first(side, TOE_OFF, hs_o) if hs_o is not None else None
+            if None in (to_o, hs_o, to_s):
+                continue
+            out.append(((to_o - t0) + (to_s - hs_o)) / (t1 - t0))
+    return float(np.mean(out)) if out else None

@@ -336,6 +336,12 @@ def cycle_laws(harmonics: int = HARMONICS) -> tuple[tuple[str, ...], np.ndarray,
     return names, coef, shift
 
 
+#: Share of the cycle on both feet in the same recording: the C3D's own
+#: foot-strike/foot-off events, mean over its complete cycles of both feet
+#: (events.double_support_fraction). Perry & Burnfield (2010) give ~20 % at
+#: free speed; this subject walks at ~1.4 m/s and speeds up along the walkway.
+DOUBLE_SUPPORT_FRACTION = 0.127
+
 #: Where the coefficients come from (shown by the CLI and kept in exports).
 SOURCE = (
     "normative: legs from the pyCGM2 CGM2.4 angles of the c3d.org sample 'pyCGM2 lower limb "

@@ -307,6 +307,7 @@ def gait_from_recording(
         period,
         stand_s,
         src,
+        double_support_fraction=ev.double_support_fraction(trial.events),
         meta={
             "harmonics": K,
             "pelvis_tilt_offset": tilt,

@@ -117,6 +117,8 @@ class GaitLaws:
     positioning_s: float = 1.2
     source: str = ""
     meta: dict = field(default_factory=dict)
+    #: share of the cycle on both feet (two transfers per cycle), when known
+    double_support_fraction: float | None = None
 
     def __post_init__(self):
         T, p = self.period, self.positioning_s
@@ -275,6 +277,7 @@ class GaitLaws:
             positioning_s=self.positioning_s,
             source=self.source,
             meta=dict(self.meta),
+            double_support_fraction=self.double_support_fraction,
         )
 
 
@@ -287,6 +290,7 @@ def build_schedule(
     source: str = "",
     weight_shift_deg: float = WEIGHT_SHIFT_DEG,
     meta: dict | None = None,
+    double_support_fraction: float | None = None,
 ) -> GaitLaws:
     """Assemble the schedule's postures around a periodic law (see the module docstring).
 
@@ -335,6 +339,7 @@ def build_schedule(
         stand_s=float(stand_s),
         source=source,
         meta=dict(meta or {}),
+        double_support_fraction=double_support_fraction,
     )
 
 
@@ -347,7 +352,13 @@ def normative_gait(
     model: "human25" (25 laws) or "robian16" (the 12 leg laws; joint angles are
     scale-free, so Robian's legs replay the human angles at the same timing).
     """
-    from robian_sim.gait.normative import CURVES_DEG, HARMONICS, SOURCE, cycle_laws
+    from robian_sim.gait.normative import (
+        CURVES_DEG,
+        DOUBLE_SUPPORT_FRACTION,
+        HARMONICS,
+        SOURCE,
+        cycle_laws,
+    )
 
     names, coef, shift = cycle_laws()
     feet = flatten_feet(names, coef, shift)
@@ -356,7 +367,16 @@ def normative_gait(
         "harmonics": HARMONICS,
         "pelvis_tilt_offset": np.radians(CURVES_DEG["pelvis_tilt"][0]),
     }
-    laws = build_schedule(names, coef, shift, period, stand_s, SOURCE, meta=meta)
+    laws = build_schedule(
+        names,
+        coef,
+        shift,
+        period,
+        stand_s,
+        SOURCE,
+        meta=meta,
+        double_support_fraction=DOUBLE_SUPPORT_FRACTION,
+    )
     return model_laws(laws, model)
 
 
