@@ -105,6 +105,13 @@ def test_robian16_laws_are_the_leg_laws_scale_free(laws):
     assert np.array_equal(r.evaluate(t)[0], laws.evaluate(t)[0][:, idx])
 
 
+def test_nan_time_is_refused(laws):
+    with pytest.raises(ValueError, match="finite"):
+        laws.evaluate(float("nan"))
+    with pytest.raises(ValueError, match="1 are not"):
+        laws.evaluate(np.array([0.0, np.inf]))
+
+
 def test_bad_period_is_refused():
     with pytest.raises(ValueError, match="period = 0.05 s"):
         normative_gait(period=0.05)

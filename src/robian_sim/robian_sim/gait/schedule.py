@@ -170,8 +170,12 @@ class GaitLaws:
         """
         scalar = np.ndim(t) == 0
         if scalar:
+            if not np.isfinite(t):
+                raise ValueError(f"time must be finite, got {t!r}")
             return self._evaluate_scalar(float(t))
         t = np.atleast_1d(np.asarray(t, dtype=float))
+        if not np.all(np.isfinite(t)):
+            raise ValueError(f"times must be finite; {int(np.sum(~np.isfinite(t)))} are not")
         J = len(self.joint_names)
         q = np.zeros((len(t), J))
         qd = np.zeros_like(q)
