@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
 from robian_msgs_py.axes import wrench_ros_to_paper
 
 
