@@ -62,6 +62,13 @@ class FootKinematics:
         self._free = model.jnt_qposadr[model.body_jntadr[pelvis]]
         self._sites = {s: model.site(f"{s}_foot_sole").id for s in contract.SIDES}
         self._qadr_cache: dict[tuple[str, ...], np.ndarray] = {}
+        # the sole site seen from the ankle joint, in the sole frame (legs straight)
+        mujoco.mj_kinematics(model, self.data)
+        self.sole_from_ankle = {}
+        for s, i in self._sites.items():
+            anchor = self.data.xanchor[model.joint(f"{s}_ankle_pitch").id]
+            rot = self.data.site_xmat[i].reshape(3, 3)
+            self.sole_from_ankle[s] = rot.T @ (self.data.site_xpos[i] - anchor)
 
     def sole_poses(
         self, names: Sequence[str], q: np.ndarray, quat_wxyz: np.ndarray
@@ -189,3 +196,33 @@ class BalanceController:
     def _base_yaw(quat_wxyz: np.ndarray) -> float:
         w, x, y, z = (float(v) for v in quat_wxyz)
         return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
+class PatternReference:
+    """The walking pattern seen by the controller: reference ZMP and planned soles.
+
+    pattern: a robian_control.pattern.RetargetedPattern (ankle trajectories and
+    foot pitch per side on its time grid); sole_from_ankle: the sole site's
+    offset from the ankle joint in the sole frame (FootKinematics).
+    """
+
+    def __init__(self, pattern, sole_from_ankle: dict[str, np.ndarray]):
+        self.pattern = pattern
+        self.sole_from_ankle = sole_from_ankle
+
+    def zmp_ref(self, t: float) -> np.ndarray:
+        """Reference ZMP (x, y) [m] at t [s]."""
+        return np.asarray(self.pattern.zmp_ref(t), dtype=float)
+
+    def foot_positions(self, t: float) -> dict[str, np.ndarray]:
+        """Planned sole-site positions [m] per side at t [s]."""
+        grid = self.pattern.t
+        out = {}
+        for side, off in self.sole_from_ankle.items():
+            ft = self.pattern.feet[side]
+            ankle = np.array([np.interp(t, grid, ft.pos[:, k]) for k in range(3)])
+            pitch = float(np.interp(t, grid, ft.pitch))
+            c, s = np.cos(pitch), np.sin(pitch)
+            rot_y = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+            out[side] = ankle + rot_y @ off
+        return out

@@ -16,7 +16,7 @@ import numpy as np
 import rclpy
 from rclpy.node import Node
 
-from robian_control.balance import BalanceController, FootKinematics
+from robian_control.balance import BalanceController, FootKinematics, PatternReference
 from robian_control.zmp import MassLawGains
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
@@ -51,10 +51,13 @@ class ZmpControllerNode(Node):
         params = load_params(gp("params_file").value or None)
         rp = rppp_params(params)
         model = models.build_model("robian16", params=params)
-        pattern = self._pattern(gp("gait_source").value)
+        kinematics = FootKinematics(model)
+        pattern = PatternReference(
+            self._pattern(gp("gait_source").value), kinematics.sole_from_ankle
+        )
         gains = MassLawGains(k_zmp=gp("k_zmp").value, k_p=gp("k_p").value, k_v=gp("k_v").value)
         self.core = BalanceController(
-            FootKinematics(model),
+            kinematics,
             pattern,
             strokes={
                 "rppp_slide_x": rp.stroke_x,
