@@ -252,3 +252,19 @@ def test_open_loop_stands_through_positioning_and_weight_shift(pattern):
     r = run_open_loop(pattern, duration=1.8)
     assert r.t_fall is None and r.max_tilt_deg < 3.0
     assert r.max_leg_torque < 50.0  # the 2 N m/kg cap of the model (50 N m at 25 kg)
+
+
+def test_timing_and_steps_come_from_the_human_laws(model):
+    from robian_control.pattern import max_step_length
+    from robian_control.pattern.wholebody import MujocoCoM
+
+    slow = load_gait("normative", model="robian16", period=1.4)
+    p = retarget(gait=slow, com_model=MujocoCoM(model, LEG_JOINTS), start_posture=None)
+    assert p.params.step_time == pytest.approx(0.7)
+    assert [name for name, _, _ in p.stages] == [st.name for st in slow.stages]
+    assert p.stages[2][1] == pytest.approx(slow.cycle_start)
+    # the human step on Robian's legs is longer than the legs reach within 35 deg of
+    # stance knee flexion, so the plan caps it
+    f = p.report["human_features"]
+    assert f["step_length"] > max_step_length(p.geometry, p.options) > p.params.step_length
+    assert p.report["zmp_margin_single_min_m"] >= 0.02

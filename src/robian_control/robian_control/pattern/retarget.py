@@ -47,6 +47,9 @@ except ImportError:  # pragma: no cover - the contract is part of this workspace
         for j in ("hip_yaw", "hip_roll", "hip_pitch", "knee_pitch", "ankle_pitch", "ankle_roll")
     )
 
+#: Joint-name suffixes of one leg, pelvis to foot (contract.LEG_JOINT_SUFFIXES).
+_SUFFIXES = tuple(n[len("left_") :] for n in LEG_JOINTS[:6])
+
 #: Index of each leg's sagittal joints in the 12-vector (contract.LEG_JOINTS order).
 SAGITTAL = {"hip_pitch": 2, "knee_pitch": 3, "ankle_pitch": 4}
 
@@ -162,26 +165,64 @@ class RetargetedPattern:
 # ---------------------------------------------------------------------------
 # Parameters from the human laws
 # ---------------------------------------------------------------------------
-def params_from_gait(gait: Any, geom: LegGeometry, base: WalkParams | None = None) -> WalkParams:
-    """WalkParams with the step timing of the human laws (period, double support).
+def human_gait_features(gait: Any, geom: LegGeometry) -> dict[str, float]:
+    """Step length [m], swing ankle lift [m] and swing foot pitch extremes [rad] of the
+    human laws replayed on Robian's legs (joint angles are scale-free, so forward
+    kinematics on Robian's thigh and shank scales the lengths), pelvis upright.
 
-    Reads, when present, gait.period [s] and gait.double_support_fraction (share of the
-    whole cycle on both feet, two transfers per cycle). Robian's own double support is
-    kept at least at DESIGN 7.1's 20 % per step, which walked; the step length stays at
-    DESIGN 7.1's 0.25 m (a scaled human step, ~0.43 m, exceeds what the legs reach with
-    the stance knee at most 35 deg; see max_step_length).
+    Evaluated over the first established cycle (gait.cycle_start, one gait.period):
+    step_length is the largest fore-aft ankle distance, ankle_lift the swing ankle's
+    highest point above the stance ankle, toe_off_pitch / heel_strike_pitch the largest
+    heel-up / toe-up foot pitch.
+    """
+    from robian_control.pattern.ik import leg_fk
+
+    names = list(gait.joint_names)
+    t0 = float(getattr(gait, "cycle_start", 2.4))
+    period = float(gait.period)
+    t = np.linspace(t0, t0 + period, 241)
+    qh = np.array([np.asarray(gait.evaluate(float(x))[0]) for x in t])
+    n = len(t)
+    eye = np.broadcast_to(np.eye(3), (n, 3, 3))
+    out = {}
+    pos, pitch = {}, {}
+    for side in ("left", "right"):
+        cols = [names.index(f"{side}_{j}") for j in _SUFFIXES]
+        ankle, rf = leg_fk(geom, side, np.zeros((n, 3)), eye, qh[:, cols])
+        pos[side], pitch[side] = ankle, np.arctan2(rf[:, 0, 2], rf[:, 0, 0])
+    out["step_length"] = float(np.max(np.abs(pos["left"][:, 0] - pos["right"][:, 0])))
+    out["ankle_lift"] = float(np.max(np.abs(pos["left"][:, 2] - pos["right"][:, 2])))
+    both = np.r_[pitch["left"], pitch["right"]]
+    out["toe_off_pitch"] = float(np.max(both))
+    out["heel_strike_pitch"] = float(-np.min(both))
+    out["period"] = period
+    return out
+
+
+def params_from_gait(gait: Any, geom: LegGeometry, base: WalkParams | None = None) -> WalkParams:
+    """WalkParams from the human laws: their timing, their step and foot-pitch profile
+    scaled to Robian (human_gait_features), each capped by what the ZMP plan allows.
+
+    step_time = period / 2; step_length = min(human, base.step_length) -- the human step
+    on Robian's legs (~0.43 m) is longer than the legs reach with the stance knee at
+    most 35 deg (max_step_length, ~0.31 m), so the cap is DESIGN 7.1's 0.25 m, which
+    walked; toe_off_pitch and heel_strike_pitch likewise (the human's ~69 deg heel-up
+    and ~20 deg toe-up are capped at base's 45 and 10 deg: larger values cost stance
+    knee flexion through the CoM-height bound). The double support stays at DESIGN
+    7.1's 20 % per step (the laws do not say when a foot is loaded), the clearance at
+    base's 5 cm (the human swing ankle rises higher, ~0.12 m on Robian's legs, but the
+    sole's clearance is what matters and it is a few cm in humans).
     """
     p = base or WalkParams()
-    period = getattr(gait, "period", None)
-    if period is None:
-        period = getattr(gait, "gait_period", None)
-    if period is not None:
-        p = replace(p, step_time=float(period) / 2.0)
-    ds = getattr(gait, "double_support_fraction", None)
-    if ds is not None:
-        # Human double support per step = the cycle's share (two transfers per cycle).
-        p = replace(p, double_support=max(p.double_support, float(ds)))
-    return p
+    f = human_gait_features(gait, geom)
+    return replace(
+        p,
+        step_time=f["period"] / 2.0,
+        step_length=min(f["step_length"], p.step_length),
+        first_step_length=min(f["step_length"], p.step_length) / 2.0,
+        toe_off_pitch=min(f["toe_off_pitch"], p.toe_off_pitch),
+        heel_strike_pitch=min(f["heel_strike_pitch"], p.heel_strike_pitch),
+    )
 
 
 def max_step_length(geom: LegGeometry, opts: PlanOptions) -> float:
@@ -472,6 +513,8 @@ def retarget(
         options=opts,
     )
     pat.report = pattern_report(pat)
+    if gait is not None:
+        pat.report["human_features"] = human_gait_features(gait, geom)
     _check(pat)
     return pat
 
