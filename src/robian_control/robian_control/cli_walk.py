@@ -220,9 +220,9 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     from robian_control.evaluation import summarize
 
     summary = summarize(out)
+    # The real-time factor is sim_node's own (from its first tick); the wall
+    # time here includes starting the processes and discovery.
     summary.wall_time_s = wall if status == 0 else None
-    if summary.wall_time_s:
-        summary.real_time_factor = summary.sim_time_s / summary.wall_time_s
     print("\n".join(summary.lines()))
     print(f"bag              {out}")
     if args.json:

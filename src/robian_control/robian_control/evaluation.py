@@ -55,11 +55,10 @@ class WalkSummary:
             f"model            {self.model}",
             f"simulated        {self.sim_time_s:.3f} s ({self.ticks} ticks)",
         ]
+        if self.real_time_factor is not None:
+            out.append(f"real-time factor {self.real_time_factor:.2f} (sim_node, from tick 0)")
         if self.wall_time_s is not None:
-            out.append(
-                f"wall time        {self.wall_time_s:.2f} s (real-time factor "
-                f"{self.real_time_factor:.2f})"
-            )
+            out.append(f"wall time        {self.wall_time_s:.2f} s including start-up")
         out += [
             "fell             " + (f"YES at {self.fell_at_s:.3f} s" if self.fell else "no"),
             f"pelvis           max tilt {self.max_tilt_deg:.1f} deg, min height "
