@@ -90,7 +90,7 @@ def test_lower_limb_recording_takes_the_upper_body_from_the_normative_gait():
     assert not np.allclose(laws.coef[laws.joint_names.index("right_knee_pitch")], coef[k])
 
 
-def test_cgm24_ik_knee_agrees_with_the_files_own_cgm24_angles():
+def test_cgm24_ik_agrees_with_the_files_own_cgm24_angles():
     import ezc3d
 
     trial = laws_of("cgm24").meta["trial"]
@@ -98,15 +98,20 @@ def test_cgm24_ik_knee_agrees_with_the_files_own_cgm24_angles():
     labels = [s.strip() for s in c["parameters"]["POINT"]["LABELS"]["value"]]
     pts = c["data"]["points"]
     t = np.arange(pts.shape[2]) / 100.0
+    # A different model (hinge knee, no knee-alignment device, its own pelvis)
+    # on the same markers: the same curves within a few degrees (measured: knee
+    # r 0.998, 1.3-2.1 deg RMS; hip r 0.994, 1.6-1.8 deg RMS).
     for side, p in (("left", "L"), ("right", "R")):
-        ref = np.interp(trial.time, t, pts[0, labels.index(f"{p}KneeAngles"), :])
-        ours = np.degrees(trial.joint(f"{side}_knee_pitch"))
         cyc = ev.cycles(trial.events, side)
         k = (trial.time >= cyc[0][0]) & (trial.time <= cyc[-1][1])
-        # A different model (hinge knee, no knee-alignment device) on the same
-        # markers: the same curve within a few degrees.
-        assert np.corrcoef(ref[k], ours[k])[0, 1] > 0.97
-        assert np.sqrt(np.mean((ref[k] - ours[k]) ** 2)) < 6.0
+        for label, joint, sign in (
+            ("KneeAngles", "knee_pitch", 1.0),
+            ("HipAngles", "hip_pitch", -1.0),
+        ):
+            ref = np.interp(trial.time, t, pts[0, labels.index(f"{p}{label}"), :])
+            ours = sign * np.degrees(trial.joint(f"{side}_{joint}"))
+            assert np.corrcoef(ref[k], ours[k])[0, 1] > 0.98, (side, joint)
+            assert np.sqrt(np.mean((ref[k] - ours[k]) ** 2)) < 4.0, (side, joint)
 
 
 def test_a_marker_set_that_does_not_match_lists_the_missing_markers():
