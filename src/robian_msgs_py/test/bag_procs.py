@@ -7,7 +7,7 @@ Roles (each prints one JSON line on stdout when done):
   wrench i stamped (i + 1) * period, force.z = i; then run_state "done" unless
   ``nodone``. ``lossy``: the wrench publisher is reliable KEEP_LAST depth 1.
 - ``listen TOPIC N``: receives N messages (raw), prints receipt times and stamps.
-- ``echo``: the node under test: each /torso/wrench in, one /zmp out with the same
+- ``echo N [SUBS]``: the node under test, answering once SUBS listeners are matched: each /torso/wrench in, one /zmp out with the same
   stamp and x = 2 fx + fz / 3, y = sin(fy) (a pure function of the input).
 """
 
@@ -104,7 +104,7 @@ def listen(topic: str, n: int, timeout: float) -> None:
     rclpy.shutdown()
 
 
-def echo(n: int) -> None:
+def echo(n: int, subscribers: int) -> None:
     from geometry_msgs.msg import PointStamped, WrenchStamped
 
     rclpy.init()
@@ -123,6 +123,10 @@ def echo(n: int) -> None:
     node.create_subscription(
         WrenchStamped, c.TORSO_WRENCH.name, on_wrench, c.TORSO_WRENCH.qos.to_rclpy()
     )
+    # Answer only once every listener of the output (recorder, player) is matched:
+    # a volatile output sent before would be lost to it.
+    while pub.get_subscription_count() < subscribers:
+        time.sleep(0.005)  # polling the match count; no callback may run yet
     while count[0] < n:
         rclpy.spin_once(node, timeout_sec=0.1)
     pub.wait_for_all_acked()
@@ -143,6 +147,6 @@ if __name__ == "__main__":
     elif role == "listen":
         listen(rest[0], int(rest[1]), float(rest[2]) if len(rest) > 2 else 30.0)
     elif role == "echo":
-        echo(int(rest[0]))
+        echo(int(rest[0]), int(rest[1]) if len(rest) > 1 else 1)
     else:
         raise SystemExit(f"unknown role {role!r}")
