@@ -7,8 +7,9 @@ Roles (each prints one JSON line on stdout when done):
   wrench i stamped (i + 1) * period, force.z = i; then run_state "done" unless
   ``nodone``. ``lossy``: the wrench publisher is reliable KEEP_LAST depth 1.
 - ``listen TOPIC N``: receives N messages (raw), prints receipt times and stamps.
-- ``echo N [SUBS]``: the node under test, answering once SUBS listeners are matched: each /torso/wrench in, one /zmp out with the same
-  stamp and x = 2 fx + fz / 3, y = sin(fy) (a pure function of the input).
+- ``echo N [SUBS]``: the node under test, answering once SUBS listeners are matched:
+  each /torso/wrench in, one /zmp out with the same stamp and x = 2 fx + fz / 3,
+  y = sin(fy) (a pure function of the input).
 """
 
 from __future__ import annotations

@@ -86,7 +86,8 @@ def test_realtime_play_rate_order_and_timing(tmp_path, rate):
     first = recv[0] - stamps[0] / 1e9 / rate - base
     print(
         f"\nrate {rate}: {len(recv)}/{n} received in order; cumulative timing error "
-        f"p99.9 {p999 * 1e3:.2f} ms, max {err[-1] * 1e3:.2f} ms, first message {first * 1e3:+.1f} ms"
+        f"p99.9 {p999 * 1e3:.2f} ms, max {err[-1] * 1e3:.2f} ms, "
+        f"first message {first * 1e3:+.1f} ms"
     )
     # Timing is a wall-clock property of the machine (a loaded 2-core box starves the
     # player and the listener for tens of ms): reported always, asserted only where
