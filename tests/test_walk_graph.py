@@ -1,0 +1,98 @@
+"""The node graph in lockstep over real DDS: no tick lost, bit-reproducible, recorded.
+
+`robian walk` starts recorder, sim_node, gait_player (and for Robian gse_node and
+zmp_controller) as separate processes; the bag is read back with the
+independent mcap reader.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from robian_msgs_py import contract
+
+REPO = Path(__file__).resolve().parents[1]
+ROBIAN = REPO / ".venv" / "bin" / "robian"
+RATE = contract.CONTROL_RATE_HZ
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+
+
+def _walk(out: Path, *args: str) -> subprocess.CompletedProcess:
+    cmd = [str(ROBIAN), "walk", "--out", str(out), *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=os.environ.copy())
+    if proc.returncode != 0:
+        print(proc.stdout, proc.stderr, file=sys.stderr)
+    return proc
+
+
+def _payloads(bag: Path) -> dict[str, list[bytes]]:
+    out: dict[str, list[bytes]] = defaultdict(list)
+    (mcap_file,) = bag.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            out[channel.topic].append(bytes(message.data))
+    return out
+
+
+def _stamps(bag: Path, topic: str) -> list[int]:
+    from robian_msgs_py.decoded import read_decoded
+
+    return [
+        m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        for m in read_decoded(bag, {topic})[topic]
+    ]
+
+
+@pytest.fixture(scope="module")
+def human_runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("walk")
+    runs = []
+    for i in range(2):
+        out = base / f"human-{i}"
+        proc = _walk(out, "--scenario", "human", "--pattern", "human", "--duration", "0.3")
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        runs.append((out, proc))
+    return runs
+
+
+def test_lockstep_loses_no_tick(human_runs):
+    bag, proc = human_runs[0]
+    duration = 0.3
+    stamps = _stamps(bag, contract.JOINT_STATES.name)
+    assert len(stamps) == round(duration * RATE) + 1
+    steps = {b - a for a, b in zip(stamps[:-1], stamps[1:], strict=True)}
+    assert steps == {round(1e9 / RATE)}
+    for topic in (contract.LEG_COMMAND.name, contract.UPPER_COMMAND.name):
+        # every tick but the last is answered (the last state ends the run)
+        assert len(_stamps(bag, topic)) >= len(stamps) - 1
+    assert "fell" in proc.stdout and "simulated" in proc.stdout
+
+
+def test_two_lockstep_runs_give_identical_payloads(human_runs):
+    a, b = (_payloads(bag) for bag, _ in human_runs)
+    topics = set(a) - {contract.DIAGNOSTICS.name}
+    assert topics == set(b) - {contract.DIAGNOSTICS.name}
+    for t in (contract.JOINT_STATES.name, contract.TORSO_WRENCH.name, contract.LEG_COMMAND.name):
+        assert t in topics
+    for t in sorted(topics):
+        assert a[t] == b[t], f"{t} differs between two lockstep runs"
+
+
+def test_robian_graph_runs_gse_and_zmp_controller(tmp_path):
+    out = tmp_path / "robian"
+    proc = _walk(out, "--scenario", "robian", "--duration", "0.2")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    n = len(_stamps(out, contract.JOINT_STATES.name))
+    assert n == round(0.2 * RATE) + 1
+    assert len(_stamps(out, contract.GSE_COMMAND.name)) >= n - 1
+    rppp = _stamps(out, contract.RPPP_COMMAND.name)
+    assert len(rppp) >= n - 1 and rppp == sorted(rppp)
+    assert len(_stamps(out, contract.ZMP_FILTERED.name)) >= n - 1
