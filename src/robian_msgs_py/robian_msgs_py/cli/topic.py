@@ -367,8 +367,6 @@ def _hz(args) -> int:
                     if stats is not None and meter.count != last_count:
                         last_count = meter.count
                         print(format_hz(stats), flush=True)
-        except KeyboardInterrupt:
-            return 0
         finally:
             executor.shutdown()
 
@@ -470,8 +468,6 @@ def _pub(args) -> int:
             end = time.monotonic() + args.keep_alive
             while (left := end - time.monotonic()) > 0:
                 executor.spin_once(timeout_sec=left)
-        except KeyboardInterrupt:
-            return 0
         finally:
             executor.shutdown()
     return 0
