@@ -268,3 +268,24 @@ def test_timing_and_steps_come_from_the_human_laws(model):
     f = p.report["human_features"]
     assert f["step_length"] > max_step_length(p.geometry, p.options) > p.params.step_length
     assert p.report["zmp_margin_single_min_m"] >= 0.02
+
+
+def test_multibody_second_pass_puts_the_whole_robots_zmp_in_the_soles(pattern, model):
+    # The cart-table plan ignores the swinging legs' angular momentum: MuJoCo's inverse
+    # dynamics puts the whole robot's ZMP centimetres away. Kajita's second pass fixes it.
+    from robian_control.pattern.multibody import multibody_zmp
+    from robian_control.pattern.wholebody import MujocoCoM
+
+    assert pattern.report["zmp_multibody_vs_cart_table_max_m"] > 0.02
+    p2 = retarget(
+        com_model=MujocoCoM(model, LEG_JOINTS),
+        start_posture=None,
+        options=PlanOptions(multibody_passes=2),
+    )
+    zmb = multibody_zmp(model, LEG_JOINTS, p2.t, p2.pelvis, p2.q)
+    ph = support_phases(p2)
+    worst = min(
+        rect_margin(zmb[ph == s], p2.feet[s].pos[ph == s], p2.geometry).min()
+        for s in ("left", "right")
+    )
+    assert worst >= 0.02

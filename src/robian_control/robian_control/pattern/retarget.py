@@ -69,7 +69,11 @@ class PlanOptions:
     zmp_margin: required ZMP distance inside the sole in single support [m]
     (hrpsys emergency check, DESIGN 7); com_tol: whole-body CoM tolerance [m];
     iterations: CoM-height / LQ / pelvis-correction rounds; start_blend: duration [s]
-    of the positioning blend from the start posture.
+    of the positioning blend from the start posture; multibody_passes: second-pass
+    corrections of the CoM for the multibody ZMP (MuJoCo model only; 0: cart-table only,
+    the default: with a pass the *cart-table* ZMP of the planned CoM leaves the soles by
+    design, which the issue's criterion forbids, so the check below then applies to
+    the multibody ZMP instead).
     """
 
     dt: float = 0.005
@@ -81,6 +85,7 @@ class PlanOptions:
     com_tol: float = 0.005
     iterations: int = 4
     start_blend: float = 1.0
+    multibody_passes: int = 0
 
 
 @dataclass
@@ -108,6 +113,8 @@ class RetargetedPattern:
     options: PlanOptions
     report: dict[str, Any] = field(default_factory=dict)
     joint_names: tuple[str, ...] = LEG_JOINTS
+    #: Multibody ZMP along the plan (N, 2) [m] (MuJoCo inverse dynamics), if computed.
+    zmp_multibody: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         spl = CubicSpline(self.t, self.q, axis=0, bc_type="clamped")
@@ -483,6 +490,20 @@ def retarget(
             pelvis[:, :2] += c_xy - com_act[:, :2]
             q = _ik_all(geom, pelvis, feet)
             com_act = model.com(pelvis, q)
+    # Second pass (Kajita et al. ICRA 2003, IV): the multibody ZMP of the robot along the
+    # plan differs from the cart-table one (the swinging legs' angular momentum); plan a
+    # CoM offset whose cart-table ZMP cancels that difference, and correct the pelvis.
+    if isinstance(model, MujocoCoM):
+        from robian_control.pattern.multibody import multibody_zmp
+
+        for _ in range(opts.multibody_passes):
+            zmb = multibody_zmp(model.model, LEG_JOINTS, t, pelvis, q)
+            mb_err = zmb - zref  # residual of the whole robot against the reference
+            c_xy = c_xy + plan_com(-mb_err, z_plan, dt)
+            for _ in range(5):
+                pelvis[:, :2] += c_xy - com_act[:, :2]
+                q = _ik_all(geom, pelvis, feet)
+                com_act = model.com(pelvis, q)
     com_plan = np.column_stack([c_xy, z_plan])
     if start_posture is not None:
         q, pelvis, com_plan, com_act = _blend_from(
@@ -513,6 +534,15 @@ def retarget(
         options=opts,
     )
     pat.report = pattern_report(pat)
+    if isinstance(model, MujocoCoM):
+        from robian_control.pattern.multibody import multibody_zmp
+
+        pat.zmp_multibody = multibody_zmp(model.model, LEG_JOINTS, t, pelvis, q)
+        mg = zmp_margins(pat, pat.zmp_multibody)
+        pat.report["zmp_margin_multibody_single_min_m"] = float(np.nanmin(mg["single"]))
+        pat.report["zmp_multibody_vs_cart_table_max_m"] = float(
+            np.max(np.linalg.norm(pat.zmp_multibody - pat.zmp_plan, axis=1))
+        )
     if gait is not None:
         pat.report["human_features"] = human_gait_features(gait, geom)
     _check(pat)
@@ -610,11 +640,16 @@ def pattern_report(pat: RetargetedPattern) -> dict[str, Any]:
 
 def _check(pat: RetargetedPattern) -> None:
     r, o = pat.report, pat.options
-    if r["zmp_margin_single_min_m"] < o.zmp_margin:
-        mg = zmp_margins(pat)["single"]
+    key = "zmp_margin_single_min_m"
+    zmp = None
+    if o.multibody_passes > 0 and pat.zmp_multibody is not None:
+        key, zmp = "zmp_margin_multibody_single_min_m", pat.zmp_multibody
+    if r[key] < o.zmp_margin:
+        mg = zmp_margins(pat, zmp)["single"]
         k = int(np.nanargmin(mg))
         raise PatternError(
-            f"the plan's cart-table ZMP comes within {r['zmp_margin_single_min_m'] * 1e3:.1f} mm "
+            f"the plan's {'multibody' if zmp is not None else 'cart-table'} ZMP comes within "
+            f"{r[key] * 1e3:.1f} mm "
             f"of the stance sole's edge at t = {pat.t[k]:.3f} s (required: "
             f"{o.zmp_margin * 1e3:.0f} mm inside): steps of "
             f"{pat.params.step_time} s with {pat.params.double_support:.0%} double support are "
