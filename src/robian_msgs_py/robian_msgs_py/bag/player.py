@@ -279,7 +279,7 @@ def run(args) -> int:
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=["robian-bag-play"], signal_handler_options=SignalHandlerOptions.NO)
     player = None
     try:
         player = Player(args.bag, opts)
