@@ -18,7 +18,6 @@ import time
 from collections import OrderedDict
 from collections.abc import Iterator
 
-import numpy as np
 import yaml
 
 from robian_msgs_py.cli.common import CliError
@@ -220,7 +219,21 @@ def is_message(value) -> bool:
 # --------------------------------------------------------------------------
 # Message -> text (the formats of rosidl_runtime_py, as `ros2 topic echo` prints them)
 # --------------------------------------------------------------------------
-def _convert_value(value, truncate_length: int | None):
+def _numpy_types() -> tuple[tuple, tuple]:
+    """(array types, numpy scalar types): numpy's only if it is loaded already.
+
+    Messages with fixed-size arrays load numpy themselves; a verb that never
+    meets one does not pay 0.25 s to import it.
+    """
+    np = sys.modules.get("numpy")
+    if np is None:
+        return (array.array, list, tuple), ()
+    return (array.array, list, tuple, np.ndarray), (np.generic,)
+
+
+def convert_value(value, truncate_length: int | None):
+    """A field value as plain Python for YAML (messages as OrderedDicts, arrays as lists)."""
+    sequences, np_scalars = _numpy_types()
     if isinstance(value, bytes):
         if truncate_length is not None and len(value) > truncate_length:
             return "".join(chr(c) for c in value[:truncate_length]) + "..."
@@ -229,13 +242,13 @@ def _convert_value(value, truncate_length: int | None):
         if truncate_length is not None and len(value) > truncate_length:
             return value[:truncate_length] + "..."
         return value
-    if isinstance(value, array.array | list | tuple | np.ndarray):
+    if isinstance(value, sequences):
         kind = tuple if isinstance(value, tuple) else list
         if truncate_length is not None and len(value) > truncate_length:
-            items = [_convert_value(v, truncate_length) for v in value[:truncate_length]]
+            items = [convert_value(v, truncate_length) for v in value[:truncate_length]]
             return kind([*items, "..."])
-        return kind(_convert_value(v, truncate_length) for v in value)
-    if isinstance(value, np.generic):
+        return kind(convert_value(v, truncate_length) for v in value)
+    if np_scalars and isinstance(value, np_scalars):
         return value.item()
     if isinstance(value, bool | int | float):
         return value
@@ -247,7 +260,7 @@ def _convert_value(value, truncate_length: int | None):
 def message_to_ordereddict(msg, *, truncate_length: int | None = None) -> OrderedDict:
     """A message as an OrderedDict in field order (nested messages recursively)."""
     return OrderedDict(
-        (name, _convert_value(getattr(msg, name), truncate_length))
+        (name, convert_value(getattr(msg, name), truncate_length))
         for name in msg.get_fields_and_field_types()
     )
 
@@ -281,7 +294,8 @@ def message_to_yaml(msg, *, truncate_length: int | None = None, flow_style: bool
 
 
 def _csv_value(value, truncate_length: int | None) -> str:
-    if isinstance(value, array.array | list | tuple | np.ndarray):
+    sequences, np_scalars = _numpy_types()
+    if isinstance(value, sequences):
         out = []
         for i, v in enumerate(value):
             if truncate_length is not None and i >= truncate_length:
@@ -289,7 +303,7 @@ def _csv_value(value, truncate_length: int | None) -> str:
                 break
             out.append(_csv_value(v, truncate_length))
         return ",".join(out)
-    if isinstance(value, np.generic):
+    if np_scalars and isinstance(value, np_scalars):
         return str(value.item())
     if isinstance(value, bytes | str):
         if truncate_length is not None and len(value) > truncate_length:

@@ -150,7 +150,7 @@ def _format(value, args) -> str:
     if graph.is_message(value):
         text = graph.message_to_yaml(value, truncate_length=truncate, flow_style=args.flow_style)
     else:
-        conv = graph._convert_value(value, truncate)
+        conv = graph.convert_value(value, truncate)
         text = (
             graph.to_yaml(conv, flow_style=args.flow_style)
             if isinstance(conv, list | tuple)
