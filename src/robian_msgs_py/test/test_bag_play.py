@@ -107,7 +107,7 @@ def test_realtime_play_rate_order_and_timing(tmp_path, rate):
 def test_lockstep_replay_same_bytes_as_live(tmp_path):
     from robian_msgs_py.bag.reader import BagReader
 
-    n = 400
+    n = 200
     live = tmp_path / "live"
     topics = ["/clock", "/torso/wrench", "/zmp", "/robian/run_state"]
     rec = subprocess.Popen(

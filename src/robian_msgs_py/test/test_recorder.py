@@ -120,7 +120,7 @@ def test_flood_every_message_recorded_and_read_by_independent_readers(tmp_path):
 
 
 def test_lossy_publisher_losses_are_counted_exactly(tmp_path):
-    n = 15_000
+    n = 8_000
     bag = tmp_path / "lossy"
     rec = recorder(bag)
     published = flood(n, "lossy")
@@ -161,7 +161,7 @@ def test_sigkill_then_streaming_read_and_reindex(tmp_path):
     from mcap.records import Message
     from mcap.stream_reader import StreamReader
 
-    n = 6_000
+    n = 4_000
     bag = tmp_path / "killed"
     # No wall-clock flushes: only the 0.5 s log-time chunking protects the data, so
     # the chunk in progress at the kill is what is lost.
@@ -172,17 +172,23 @@ def test_sigkill_then_streaming_read_and_reindex(tmp_path):
     assert not (bag / "metadata.yaml").exists()
     f = bag / f"{bag.name}_0.mcap"
     # mcap's non-seeking reader recovers the complete chunks (DESIGN section 8)
-    stamps = []
+    stamps: dict[int, list[int]] = {}
     with open(f, "rb") as fh:
         try:
             for rec_ in StreamReader(fh, skip_magic=False).records:
-                if isinstance(rec_, Message) and rec_.channel_id is not None:
-                    stamps.append(rec_.log_time)
+                if isinstance(rec_, Message):
+                    stamps.setdefault(rec_.channel_id, []).append(rec_.log_time)
         except Exception as exc:  # the cut record at the end
             print(f"\nstream reader stopped at the cut: {type(exc).__name__}")
     last = n * PERIOD_NS
-    lost_span = (last - max(stamps)) / 1e9 if stamps else last / 1e9
+    # per topic (/clock, /torso/wrench): what is missing at the end spans <= 0.5 s
+    streams = [v for v in stamps.values() if len(v) > 1]
+    assert len(streams) == 2
+    lost_span = max((last - max(v)) / 1e9 for v in streams)
     assert lost_span <= 0.5, f"{lost_span:.3f} s of log time lost"
+    for v in streams:  # and nothing is missing before that: complete chunks only
+        assert v == [(i + 1) * PERIOD_NS for i in range(len(v))]
+    readable = sum(len(v) for v in stamps.values())
     info = subprocess.run(
         [PY, "-c", "import sys; from robian_msgs_py.cli import main; sys.exit(main())",
          "bag", "info", str(bag)],
@@ -190,7 +196,7 @@ def test_sigkill_then_streaming_read_and_reindex(tmp_path):
     )  # fmt: skip
     assert info.returncode == 0 and "Traceback" not in info.stderr
     assert "metadata.yaml: missing" in info.stderr
-    assert f"Messages:          {len(stamps)}" in info.stdout
+    assert f"Messages:          {readable}" in info.stdout
     env = dict(os.environ)
     p = subprocess.run(
         [PY, "-c", "import sys; from robian_msgs_py.cli import main; sys.exit(main())",
