@@ -64,6 +64,9 @@ def format_info(reader) -> str:
         for t in topics
     ]
     lines.append("Topic information: " + (f"\n{pad}".join(tl)))
+    # Jazzy's ros2 bag info also lists recorded service events; the recorder records
+    # topics only, so there are none.
+    lines += ["Service:           0", "Service information: "]
     return "\n".join(lines)
 
 
