@@ -1,0 +1,225 @@
+"""`robian bag report`: figures from a real recorded run, summary.json, index.html.
+
+One short robian16 run (recorder, gait_player, gse_node, zmp_controller, sim_node over
+DDS in lockstep) is recorded once per module and shared. A second bag is written from it
+with only some topics (raw MCAP copy of the chosen channels), to check that the report
+draws exactly what the topics allow.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from report_bags import record_robian16  # noqa: E402
+
+from robian_control import report  # noqa: E402
+from robian_control.cli_report import default_out, main  # noqa: E402
+from robian_msgs_py import contract  # noqa: E402
+from robian_msgs_py.cli.common import CliError  # noqa: E402
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+#: Simulated time of the shared run [s]: most of the positioning stage, in which the
+#: wrench, the GSE laws and the ZMP already move.
+DURATION_S = 1.0
+
+
+@pytest.fixture(scope="module")
+def robian_bag(tmp_path_factory) -> Path:
+    return record_robian16(tmp_path_factory.mktemp("report") / "robian16", DURATION_S)
+
+
+@pytest.fixture(scope="module")
+def full_report(robian_bag, tmp_path_factory) -> report.Report:
+    return report.build_report(robian_bag, tmp_path_factory.mktemp("out") / "rep", log=None)
+
+
+def _png_ok(path: Path) -> bool:
+    data = path.read_bytes()
+    return len(data) > 10_000 and data[:8] == PNG_MAGIC
+
+
+def test_full_bag_draws_every_figure_its_topics_allow(full_report):
+    expected = {
+        "wrench_embedded",
+        "equivalence_forces",
+        "equivalence_moments",
+        "rppp_motions",
+        "zmp",
+        "ground_reaction",
+        "joint_kinetics",
+        "tracking",
+        "base",
+    }
+    assert set(full_report.figures) == expected, full_report.skipped
+    for name, path in full_report.figures.items():
+        assert path.name == f"{name}.png"
+        assert _png_ok(path), name
+    # robian16 has no walking manikin: the in-walk wrench is skipped, with the reason.
+    assert set(full_report.skipped) == {"wrench_inwalk"}
+    assert contract.TORSO_WRENCH_IN_WALK.name in full_report.skipped["wrench_inwalk"]
+
+
+def test_summary_agrees_with_the_walk_evaluation(robian_bag, full_report):
+    from robian_control.evaluation import summarize
+
+    on_disk = json.loads(full_report.summary_path.read_text())
+    expected = json.loads(json.dumps(summarize(robian_bag).to_dict()))
+    assert on_disk["walk"] == expected
+    assert on_disk["model"] == "robian16"
+    # The report's own tracking (its code path) gives the evaluation's leg RMS.
+    leg = on_disk["figures"]["tracking"]["numbers"][contract.LEG_COMMAND.name]
+    assert leg["rms_deg"] == pytest.approx(expected["leg_tracking_rms_deg"], rel=1e-3)
+    # The RPPP ranges of the measured motions are the evaluation's.
+    meas = on_disk["figures"]["rppp_motions"]["numbers"]["measured"]
+    for j, (lo, hi) in expected["rppp_range_m"].items():
+        assert meas[j]["min"] == pytest.approx(lo, abs=1e-4)
+        assert meas[j]["max"] == pytest.approx(hi, abs=1e-4)
+    # Topic counts: one /joint_states message per tick plus the initial state.
+    assert on_disk["topics"][contract.JOINT_STATES.name] == expected["ticks"] + 1
+
+
+def test_summary_coupling_and_equivalence_numbers(robian_bag, full_report):
+    from robian_gse.coupling import coupling
+    from robian_msgs_py import convert as cv
+    from robian_msgs_py.decoded import read_decoded
+
+    s = json.loads(full_report.summary_path.read_text())
+    msgs = read_decoded(robian_bag, {contract.TORSO_WRENCH.name})[contract.TORSO_WRENCH.name]
+    w = np.array([cv.wrench_array(m) for m in msgs])
+    fit = coupling(w)
+    assert s["coupling"]["embedded"]["all"]["k1"]["k"] == pytest.approx(fit.k1_fit.k)
+    assert s["coupling"]["embedded"]["all"]["k2"]["r2"] == pytest.approx(fit.k2_fit.r2)
+    eq = s["figures"]["equivalence_forces"]["numbers"]
+    assert eq["laws_topic"] == contract.GSE_COMMAND.name
+    # The GSE's vertical input (paper Fy) is reproduced by the MuJoCo RPPP along its laws.
+    assert eq["paper_Fy"]["nrms"] < 0.02
+    zmp = s["figures"]["zmp"]["numbers"]
+    assert zmp["samples_supported"] > 0
+    assert 0.0 <= zmp["fraction_margin_ge_10mm"] <= 1.0
+    grf = s["figures"]["ground_reaction"]["numbers"]
+    # Standing still at the start on both feet: each carries a share of the body weight.
+    assert grf["per_foot"]["left"]["peak_bw"] > 0.3
+    assert grf["per_foot"]["right"]["peak_bw"] > 0.3
+
+
+def test_index_html_shows_every_figure_and_the_skipped_list(full_report):
+    page = full_report.index_path.read_text()
+    for name, path in full_report.figures.items():
+        assert f'src="{path.name}"' in page, name
+        assert html_escape(report.FIGURES[name][:40]) in page
+    assert "Skipped" in page and "wrench_inwalk" in page
+    assert "summary.json" in page
+
+
+def html_escape(text: str) -> str:
+    import html
+
+    return html.escape(text)
+
+
+def _copy_topics(src_bag: Path, dst: Path, topics: set[str]) -> Path:
+    """A bag (.mcap) with only the given topics: raw copy of schemas, channels, messages."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    src = next(src_bag.glob("*.mcap"))
+    with open(src, "rb") as f_in, open(dst, "wb") as f_out:
+        reader = make_reader(f_in)
+        w = Writer(f_out)
+        w.start(profile="ros2", library="test_report")
+        schema_ids: dict[int, int] = {}
+        chan_ids: dict[int, int] = {}
+        for schema, channel, msg in reader.iter_messages(topics=sorted(topics)):
+            if schema.id not in schema_ids:
+                sid = w.register_schema(schema.name, schema.encoding, schema.data)
+                schema_ids[schema.id] = sid
+            if channel.id not in chan_ids:
+                chan_ids[channel.id] = w.register_channel(
+                    channel.topic,
+                    channel.message_encoding,
+                    schema_ids[schema.id],
+                    dict(channel.metadata),
+                )
+            w.add_message(
+                chan_ids[channel.id], msg.log_time, msg.data, msg.publish_time, msg.sequence
+            )
+        w.finish()
+    return dst
+
+
+PARTIAL_TOPICS = {
+    contract.TORSO_WRENCH.name,
+    contract.FOOT_CONTACT_LEFT.name,
+    contract.FOOT_CONTACT_RIGHT.name,
+    contract.ROBOT_DESCRIPTION.name,
+}
+
+
+@pytest.fixture(scope="module")
+def partial_bag(robian_bag, tmp_path_factory) -> Path:
+    return _copy_topics(robian_bag, tmp_path_factory.mktemp("partial") / "p.mcap", PARTIAL_TOPICS)
+
+
+def test_partial_bag_draws_only_what_its_topics_allow(partial_bag, tmp_path):
+    topics = PARTIAL_TOPICS
+    rep = report.build_report(partial_bag, tmp_path / "rep", log=None)
+    assert set(rep.figures) == {"wrench_embedded", "ground_reaction"}, rep.skipped
+    assert all(_png_ok(p) for p in rep.figures.values())
+    assert set(rep.skipped) == (set(report.FIGURES) - set(rep.figures)) | {"walk_summary"}
+    assert contract.JOINT_STATES.name in rep.skipped["joint_kinetics"]
+    assert contract.GSE_COMMAND.name in rep.skipped["equivalence_forces"]
+    assert contract.ODOM.name in rep.skipped["base"]
+    s = json.loads(rep.summary_path.read_text())
+    assert s["walk"] is None and set(s["topics"]) == topics
+    page = rep.index_path.read_text()
+    assert all(f"<b>{n}</b>" in page for n in rep.skipped)
+    assert 'src="zmp.png"' not in page
+
+
+def test_cli_writes_the_report_and_bad_input_is_one_line(partial_bag, tmp_path, capsys):
+    out = tmp_path / "cli"
+    assert main([str(partial_bag), "--out", str(out), "--only", "wrench_embedded,zmp", "-q"]) == 0
+    assert (out / "wrench_embedded.png").exists() and (out / "index.html").exists()
+    assert not (out / "zmp.png").exists()
+    assert "1 figures, 2 skipped" in capsys.readouterr().out  # zmp and the walk summary
+    assert default_out(partial_bag) == partial_bag.parent / "p-report"
+
+    bad = tmp_path / "not_a_bag"
+    bad.mkdir()
+    (bad / "x.mcap").write_bytes(b"this is not an MCAP file at all" * 10)
+    cases = [
+        ([str(tmp_path / "missing")], "does not exist"),
+        ([str(bad)], "not a readable MCAP bag"),
+        ([str(tmp_path)], "no .mcap file"),
+        ([str(partial_bag), "--only", "nonsense"], "unknown figure"),
+    ]
+    for argv, text in cases:
+        with pytest.raises(CliError) as exc:
+            main(argv)
+        msg = str(exc.value)
+        assert text in msg and "\n" not in msg, msg
+
+
+def test_geometry_helpers():
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5], [1, 0.5]], dtype=float)
+    hull = report.convex_hull(square)
+    assert len(hull) == 4
+    # Counter-clockwise: positive signed area.
+    x, y = hull[:, 0], hull[:, 1]
+    assert 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) == pytest.approx(1.0)
+    assert report.polygon_margin(np.array([0.5, 0.5]), hull) == pytest.approx(0.5)
+    assert report.polygon_margin(np.array([0.9, 0.5]), hull) == pytest.approx(0.1)
+    assert report.polygon_margin(np.array([2.0, 0.5]), hull) == pytest.approx(-1.0)
+    assert report.polygon_margin(np.array([2.0, 2.0]), hull) == pytest.approx(-math.sqrt(2))
+    load = np.array([0, 5, 5, 5, 5, 5, 0, 5, 5, 0, 5, 5, 5, 5, 5, 5], dtype=float)
+    assert report.stance_spans(load, 1.0) == [(1, 6), (10, 16)]
+    assert report.symmetry_index(1.1, 0.9) == pytest.approx(20.0)
+    assert report.symmetry_index(0.0, 0.0) is None
