@@ -1,0 +1,554 @@
+"""Offscreen MuJoCo rendering of a recorded walk (paper Fig. 10): PNG frames and an MP4.
+
+The states come from the bag: /odom (the floating base, ground truth) and /joint_states
+(every joint), written into the qpos of the model that ran, whose MJCF the simulator
+publishes on /robot_description (rebuilt with robian_sim.models when the bag lacks it).
+Nothing is simulated here: mj_kinematics places the bodies, the scene is drawn.
+
+OpenGL without a screen: MuJoCo's EGL or OSMesa contexts. Which one works depends on the
+machine (Debian packages libegl1 + libgl1-mesa-dri for EGL, libosmesa6 for OSMesa), and a
+broken backend can take the process down, so select_gl_backend() probes each candidate in
+a child process first. The choice must be made before mujoco's GL module is used; this
+module creates the GL context itself (mujoco.egl / mujoco.osmesa), so it does not depend on
+the MUJOCO_GL that mujoco read at import.
+
+Video: imageio-ffmpeg (its wheel ships an ffmpeg binary), else an ffmpeg on PATH; without
+an encoder the frames and a contact sheet are written and the result says so.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: Offscreen backends tried in order (MuJoCo's names, as MUJOCO_GL takes them).
+GL_BACKENDS: tuple[str, ...] = ("egl", "osmesa")
+#: Seconds a backend probe may take (a first EGL initialisation can be slow on a busy box).
+PROBE_TIMEOUT_S = 60.0
+
+_PROBE = """
+import os, sys
+os.environ["MUJOCO_GL"] = sys.argv[1]
+import mujoco
+from robian_sim.render import gl_context_class
+ctx = gl_context_class(sys.argv[1])(16, 16)
+ctx.make_current()
+m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>")
+con = mujoco.MjrContext(m, mujoco.mjtFontScale.mjFONTSCALE_100)
+ctx.free()
+print("ok")
+"""
+
+
+class RenderError(RuntimeError):
+    """Rendering is impossible (no GL backend, no states in the bag); the message says why."""
+
+
+_BACKEND_CACHE: dict[str, str | None] = {}
+
+
+def gl_context_class(backend: str):
+    """MuJoCo's GLContext class of an offscreen backend ("egl" or "osmesa")."""
+    if backend == "egl":
+        from mujoco.egl import GLContext
+    elif backend == "osmesa":
+        from mujoco.osmesa import GLContext
+    else:
+        raise ValueError(f"GL backend must be one of {GL_BACKENDS}, got {backend!r}")
+    return GLContext
+
+
+def probe_gl_backend(backend: str, timeout_s: float = PROBE_TIMEOUT_S) -> str | None:
+    """None if backend can make an offscreen MuJoCo context, else the reason (one line).
+
+    Runs in a child process, so a backend that crashes cannot take this process down.
+    """
+    env = dict(os.environ, MUJOCO_GL=backend)
+    env.pop("PYOPENGL_PLATFORM", None)
+    try:
+        r = subprocess.run(
+            [sys.executable, "-c", _PROBE, backend],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout_s,
+        )
+    except subprocess.TimeoutExpired:
+        return f"{backend}: probe timed out after {timeout_s:.0f} s"
+    if r.returncode == 0 and r.stdout.strip().endswith("ok"):
+        return None
+    lines = [ln for ln in (r.stderr or r.stdout).strip().splitlines() if ln.strip()]
+    return f"{backend}: {lines[-1] if lines else f'exit status {r.returncode}'}"
+
+
+def select_gl_backend() -> str:
+    """The offscreen backend to use: MUJOCO_GL if set to egl/osmesa, else the first of
+    GL_BACKENDS that works. Raises RenderError listing why each failed."""
+    wanted = os.environ.get("MUJOCO_GL", "").strip().lower()
+    candidates = (wanted,) if wanted in GL_BACKENDS else GL_BACKENDS
+    reasons = []
+    for b in candidates:
+        if b not in _BACKEND_CACHE:
+            _BACKEND_CACHE[b] = probe_gl_backend(b)
+        if _BACKEND_CACHE[b] is None:
+            return b
+        reasons.append(_BACKEND_CACHE[b])
+    raise RenderError(
+        "no offscreen OpenGL backend works ("
+        + "; ".join(reasons)
+        + "); install Debian's libegl1 libgl1-mesa-dri (EGL) or libosmesa6 (OSMesa)"
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# Recorded states
+# ---------------------------------------------------------------------------------------
+@dataclass
+class RecordedStates:
+    """The run's states: t (N,) [s], qpos (N, nq) of model, and where the model came from."""
+
+    model: object  # mujoco.MjModel
+    model_source: str  # "robot_description" | "rebuilt"
+    t: np.ndarray
+    qpos: np.ndarray
+    joint_names: list[str] = field(default_factory=list)
+
+
+def load_states(bag: str | Path) -> RecordedStates:
+    """The recorded states of a bag (/odom + /joint_states) in the qpos of the model that ran.
+
+    Raises RenderError if the bag lacks /odom or /joint_states or cannot be read.
+    """
+    import mujoco
+
+    from robian_msgs_py import contract
+    from robian_msgs_py import convert as cv
+    from robian_msgs_py.decoded import read_decoded
+
+    bag = Path(bag)
+    wanted = {contract.ODOM.name, contract.JOINT_STATES.name, contract.ROBOT_DESCRIPTION.name}
+    try:
+        msgs = read_decoded(bag, wanted)
+    except FileNotFoundError as exc:
+        raise RenderError(str(exc)) from None
+    except Exception as exc:  # noqa: BLE001 - any reader failure: not a readable bag
+        raise RenderError(
+            f"{str(bag)!r} is not a readable MCAP bag: {type(exc).__name__}: {exc}"
+        ) from None
+    missing = [t for t in (contract.ODOM.name, contract.JOINT_STATES.name) if not msgs.get(t)]
+    if missing:
+        raise RenderError(f"bag {str(bag)!r} has no {', '.join(missing)}: nothing to render")
+    js, odom = msgs[contract.JOINT_STATES.name], msgs[contract.ODOM.name]
+    model, source = None, ""
+    if msgs.get(contract.ROBOT_DESCRIPTION.name):
+        try:
+            xml = msgs[contract.ROBOT_DESCRIPTION.name][-1].data
+            model = with_checker_floor(mujoco.MjSpec.from_string(xml)).compile()
+            source = "robot_description"
+        except Exception as exc:  # noqa: BLE001 - fall back to rebuilding the model
+            print(f"render: /robot_description does not load ({exc}); rebuilding", file=sys.stderr)
+    if model is None:
+        import warnings
+
+        from robian_sim import models
+
+        kind = "robian16" if contract.RPPP_JOINTS[0] in js[0].name else "human25"
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # add_rppp's empty attach prefix
+            model = with_checker_floor(models.build_spec(kind)).compile()
+        source = "rebuilt"
+    names = list(js[0].name)
+    qadr, cols = [], []
+    for c, n in enumerate(names):
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)
+        if jid >= 0:
+            qadr.append(model.jnt_qposadr[jid])
+            cols.append(c)
+    free = model.jnt_qposadr[model.body_jntadr[model.body("pelvis").id]]
+    o_by_stamp = {cv.time_to_ns(m.header.stamp): m for m in odom}
+    t, rows = [], []
+    for m in js:
+        st = cv.time_to_ns(m.header.stamp)
+        o = o_by_stamp.get(st)
+        if o is None or len(m.position) != len(names):
+            continue
+        q = model.qpos0.copy()
+        p, quat, _, _ = cv.odometry_arrays(o)
+        q[free : free + 3] = p
+        q[free + 3 : free + 7] = quat
+        q[qadr] = np.asarray(m.position)[cols]
+        t.append(st * 1e-9)
+        rows.append(q)
+    if not rows:
+        raise RenderError(f"bag {str(bag)!r}: no /joint_states stamp matches an /odom stamp")
+    return RecordedStates(model, source, np.array(t), np.array(rows), names)
+
+
+def frame_indices(t: np.ndarray, fps: float) -> np.ndarray:
+    """Indices of the states nearest to the frame times t[0], t[0] + 1/fps, ... <= t[-1]."""
+    if fps <= 0 or not math.isfinite(fps):
+        raise ValueError(f"fps must be a positive number, got {fps}")
+    n = int(math.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
+    ft = t[0] + np.arange(n) / fps
+    idx = np.clip(np.searchsorted(t, ft), 0, len(t) - 1)
+    prev = np.clip(idx - 1, 0, len(t) - 1)
+    closer_prev = np.abs(t[prev] - ft) < np.abs(t[idx] - ft)
+    return np.where(closer_prev, prev, idx)
+
+
+# ---------------------------------------------------------------------------------------
+# Offscreen renderer
+# ---------------------------------------------------------------------------------------
+class OffscreenRenderer:
+    """Draws a model's states offscreen into RGB arrays, with a camera following the pelvis.
+
+    model: mujoco.MjModel; width, height [px]; backend: "egl" | "osmesa" (default:
+    select_gl_backend()). Use as a context manager, or call close().
+    """
+
+    def __init__(self, model, width: int = 640, height: int = 480, backend: str | None = None):
+        import mujoco
+
+        if not (16 <= width <= 4096 and 16 <= height <= 4096):
+            raise ValueError(f"width and height must be in 16..4096 px, got {width} x {height}")
+        self.backend = backend or select_gl_backend()
+        self.model = model
+        self.width, self.height = int(width), int(height)
+        # The offscreen buffer must hold the image (MuJoCo's default is 640 x 480).
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
+        self.data = mujoco.MjData(model)
+        self._ctx = gl_context_class(self.backend)(self.width, self.height)
+        self._ctx.make_current()
+        self.scene = mujoco.MjvScene(model, maxgeom=2000)
+        self.option = mujoco.MjvOption()
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        # A three-quarter view from the front left, as the paper's Fig. 10 sequence.
+        self.camera.azimuth = 150.0
+        self.camera.elevation = -12.0
+        self.camera.distance = 1.9
+        self.context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.context)
+        self.viewport = mujoco.MjrRect(0, 0, self.width, self.height)
+        self._pelvis = model.body("pelvis").id
+        self._rgb = np.zeros((self.height, self.width, 3), dtype=np.uint8)
+
+    def render(self, qpos: np.ndarray, lookat: np.ndarray | None = None, text: str = ""):
+        """RGB image (height, width, 3) uint8 of the state qpos (nq,).
+
+        lookat: camera target [m] (default: above the pelvis, at 60 % of its height so
+        the whole body is in view); text: overlay in the top-left corner.
+        """
+        import mujoco
+
+        m, d = self.model, self.data
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_camlight(m, d)
+        if lookat is None:
+            p = d.xpos[self._pelvis]
+            lookat = np.array([p[0], p[1], 0.6 * p[2]])
+        self.camera.lookat[:] = lookat
+        mujoco.mjv_updateScene(
+            m, d, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL, self.scene
+        )
+        self._ctx.make_current()
+        mujoco.mjr_render(self.viewport, self.scene, self.context)
+        if text:
+            mujoco.mjr_overlay(
+                mujoco.mjtFontScale.mjFONTSCALE_150,
+                mujoco.mjtGridPos.mjGRID_TOPLEFT,
+                self.viewport,
+                text,
+                "",
+                self.context,
+            )
+        mujoco.mjr_readPixels(self._rgb, None, self.viewport, self.context)
+        return np.flipud(self._rgb).copy()  # OpenGL's rows run bottom-up
+
+    def close(self) -> None:
+        """Free the GL context."""
+        if self._ctx is not None:
+            self.context.free()
+            self._ctx.free()
+            self._ctx = None
+
+    def __enter__(self) -> OffscreenRenderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def with_checker_floor(spec):
+    """Give a model spec a checkered floor, a sky and a key light, so motion over the ground
+    shows.
+
+    spec: mujoco.MjSpec with a plane geom named "floor" (edited in place, also returned;
+    unchanged without such a floor). Adds no joint: the qpos layout stays the same.
+    """
+    import mujoco
+
+    floor = next((g for g in spec.geoms if g.name == "floor"), None)
+    if floor is None:
+        return spec
+    tex = spec.add_texture()
+    tex.name = "render_checker"
+    tex.type = mujoco.mjtTexture.mjTEXTURE_2D
+    tex.builtin = mujoco.mjtBuiltin.mjBUILTIN_CHECKER
+    tex.rgb1 = [0.82, 0.82, 0.80]
+    tex.rgb2 = [0.62, 0.64, 0.66]
+    tex.width = tex.height = 512
+    mat = spec.add_material()
+    mat.name = "render_floor"
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "render_checker"
+    # A plane's texrepeat counts texture tiles per metre with texuniform: a 2 x 2
+    # checker per tile, so 2 tiles/m gives 0.25 m squares, the design's step length.
+    mat.texrepeat = [2.0, 2.0]
+    mat.texuniform = True
+    floor.material = "render_floor"
+    floor.rgba = [1.0, 1.0, 1.0, 1.0]
+    sky = spec.add_texture()
+    sky.name = "render_sky"
+    sky.type = mujoco.mjtTexture.mjTEXTURE_SKYBOX
+    sky.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+    sky.rgb1 = [0.55, 0.68, 0.85]
+    sky.rgb2 = [0.95, 0.96, 0.98]
+    sky.width = sky.height = 256
+    light = spec.worldbody.add_light()
+    light.name = "render_key_light"
+    light.pos = [0.0, -1.0, 3.0]
+    light.dir = [0.0, 0.3, -1.0]
+    light.diffuse = [0.6, 0.6, 0.6]
+    return spec
+
+
+# ---------------------------------------------------------------------------------------
+# Encoding
+# ---------------------------------------------------------------------------------------
+def video_encoder() -> str | None:
+    """Path of an ffmpeg executable (imageio-ffmpeg's, else one on PATH), or None."""
+    try:
+        import imageio_ffmpeg
+
+        exe = imageio_ffmpeg.get_ffmpeg_exe()
+        if exe and Path(exe).exists():
+            return exe
+    except Exception:  # noqa: BLE001 - no imageio-ffmpeg or no binary for this platform
+        pass
+    return shutil.which("ffmpeg")
+
+
+class Mp4Writer:
+    """H.264 MP4 from RGB frames through an ffmpeg pipe (yuv420p: plays everywhere).
+
+    path: output .mp4; fps [1/s]; width, height [px] (even: yuv420p needs it); ffmpeg:
+    executable (default video_encoder()).
+    """
+
+    def __init__(self, path: Path, fps: float, width: int, height: int, ffmpeg: str | None = None):
+        exe = ffmpeg or video_encoder()
+        if exe is None:
+            raise RenderError("no video encoder (pip install imageio-ffmpeg, or ffmpeg on PATH)")
+        if width % 2 or height % 2:
+            raise ValueError(
+                f"MP4 (yuv420p) needs an even width and height, got {width} x {height}"
+            )
+        self.path = Path(path)
+        self.size = (int(width), int(height))
+        self.frames = 0
+        self._proc = subprocess.Popen(
+            [
+                exe,
+                "-y",
+                "-loglevel",
+                "error",
+                "-f",
+                "rawvideo",
+                "-pix_fmt",
+                "rgb24",
+                "-s",
+                f"{width}x{height}",
+                "-r",
+                f"{fps}",
+                "-i",
+                "-",
+                "-an",
+                "-c:v",
+                "libx264",
+                "-pix_fmt",
+                "yuv420p",
+                "-crf",
+                "20",
+                "-movflags",
+                "+faststart",
+                str(self.path),
+            ],
+            stdin=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+
+    def write(self, rgb: np.ndarray) -> None:
+        """Append one frame (height, width, 3) uint8."""
+        if rgb.shape != (self.size[1], self.size[0], 3):
+            raise ValueError(f"frame shape {rgb.shape} != {(self.size[1], self.size[0], 3)}")
+        self._proc.stdin.write(np.ascontiguousarray(rgb, dtype=np.uint8).tobytes())
+        self.frames += 1
+
+    def close(self) -> None:
+        """Finish the file; raises RenderError if ffmpeg failed."""
+        self._proc.stdin.close()
+        err = self._proc.stderr.read().decode(errors="replace")
+        rc = self._proc.wait()
+        if rc != 0:
+            raise RenderError(f"ffmpeg failed (exit {rc}): {err.strip().splitlines()[-1:]}")
+
+
+def write_png(path: Path, rgb: np.ndarray) -> None:
+    """Write an RGB uint8 image as PNG (matplotlib's writer: no extra dependency)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.image
+
+    matplotlib.image.imsave(str(path), rgb)
+
+
+def contact_sheet(images: list[np.ndarray], labels: list[str], path: Path, cols: int = 4) -> None:
+    """A grid of frames with their times, as the paper's Fig. 10 sequence (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = max(1, math.ceil(len(images) / cols))
+    h, w = images[0].shape[:2]
+    fig, axes = plt.subplots(rows, cols, figsize=(cols * 3.2, rows * 3.2 * h / w), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for ax, img, lab in zip(axes.flat, images, labels, strict=False):
+        ax.imshow(img)
+        ax.set_title(lab, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------
+# The whole job
+# ---------------------------------------------------------------------------------------
+@dataclass
+class RenderResult:
+    """What render_bag wrote."""
+
+    frames: int
+    frame_dir: Path | None
+    mp4: Path | None
+    contact_sheet: Path
+    backend: str
+    encoder: str | None
+    model_source: str
+    notes: list[str] = field(default_factory=list)
+
+
+def select_frames(
+    t: np.ndarray, fps: float, start: float | None = None, end: float | None = None
+) -> np.ndarray:
+    """Indices into t of the frames at fps over the window [start, end] [s] (None: all)."""
+    sel = np.ones(len(t), dtype=bool)
+    if start is not None:
+        sel &= t >= start
+    if end is not None:
+        sel &= t <= end
+    if not sel.any():
+        raise RenderError(f"no recorded state in [{start}, {end}] s (run: {t[0]:.3f}-{t[-1]:.3f})")
+    base = np.flatnonzero(sel)
+    return base[frame_indices(t[base], fps)]
+
+
+def iter_frames(
+    states: RecordedStates,
+    idx: np.ndarray,
+    width: int,
+    height: int,
+    backend: str | None = None,
+) -> Iterator[tuple[float, np.ndarray]]:
+    """(t [s], RGB frame) of the recorded states idx (from select_frames)."""
+    with OffscreenRenderer(states.model, width, height, backend) as r:
+        for i in idx:
+            yield float(states.t[i]), r.render(states.qpos[i], text=f"t = {states.t[i]:.2f} s")
+
+
+def render_bag(
+    bag: str | Path,
+    out: str | Path | None,
+    frame_dir: str | Path | None = None,
+    fps: float = 30.0,
+    width: int = 640,
+    height: int = 480,
+    start: float | None = None,
+    end: float | None = None,
+    sheet_frames: int = 12,
+) -> RenderResult:
+    """Render a bag's recorded walk: MP4 at out (if an encoder exists), PNG frames, sheet.
+
+    bag: rosbag2 directory or .mcap; out: .mp4 path (None: no video); frame_dir: write
+    every frame as PNG here (None: only the contact sheet's frames are kept); fps [1/s];
+    width, height [px]; start, end: time window [s]; sheet_frames: frames on the contact
+    sheet (written beside the MP4 or into frame_dir as contact_sheet.png).
+    """
+    backend = select_gl_backend()
+    states = load_states(bag)
+    notes: list[str] = []
+    mp4 = Path(out) if out is not None else None
+    fdir = Path(frame_dir) if frame_dir is not None else None
+    encoder = video_encoder() if mp4 is not None else None
+    if mp4 is not None and encoder is None:
+        notes.append(
+            "no video encoder (imageio-ffmpeg or ffmpeg): PNG frames and a contact sheet only"
+        )
+        if fdir is None:
+            fdir = mp4.with_suffix("")
+        mp4 = None
+    if mp4 is not None and (width % 2 or height % 2):
+        raise ValueError(f"MP4 needs an even width and height, got {width} x {height}")
+    if fdir is not None:
+        fdir.mkdir(parents=True, exist_ok=True)
+    if mp4 is not None:
+        mp4.parent.mkdir(parents=True, exist_ok=True)
+    sheet_dir = fdir or (mp4.parent if mp4 is not None else Path("."))
+    sheet = sheet_dir / (
+        f"{mp4.stem}_sheet.png" if mp4 is not None and fdir is None else "contact_sheet.png"
+    )
+    writer = Mp4Writer(mp4, fps, width, height, encoder) if mp4 is not None else None
+    idx = select_frames(states.t, fps, start, end)
+    n_total = len(idx)
+    keep = set(np.linspace(0, n_total - 1, min(sheet_frames, n_total)).round().astype(int))
+    kept: list[np.ndarray] = []
+    labels: list[str] = []
+    n = 0
+    try:
+        for k, (t, rgb) in enumerate(iter_frames(states, idx, width, height, backend)):
+            if writer is not None:
+                writer.write(rgb)
+            if fdir is not None:
+                write_png(fdir / f"frame_{k:05d}.png", rgb)
+            if k in keep:
+                kept.append(rgb)
+                labels.append(f"t = {t:.2f} s")
+            n += 1
+    finally:
+        if writer is not None:
+            writer.close()
+    if kept:
+        contact_sheet(kept, labels, sheet)
+    return RenderResult(n, fdir, mp4, sheet, backend, encoder, states.model_source, notes)

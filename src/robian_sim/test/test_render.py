@@ -1,0 +1,189 @@
+"""`robian render`: offscreen MuJoCo frames and an MP4 from a real recorded run.
+
+A short human25 run (recorder, gait_player, sim_node over DDS in lockstep) is recorded
+once per module. Skipped, with the reason, when no offscreen OpenGL backend (EGL or
+OSMesa) works on the machine.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robian_msgs_py import contract
+from robian_msgs_py.cli.common import CliError
+from robian_sim import render
+from robian_sim.cli_render import main
+
+DURATION_S = 0.3
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def gl_backend() -> str:
+    try:
+        return render.select_gl_backend()
+    except render.RenderError as exc:
+        pytest.skip(f"no offscreen GL: {exc}")
+
+
+@pytest.fixture(scope="module")
+def human_bag(tmp_path_factory) -> Path:
+    from robian_msgs_py.env import apply_dds_defaults, ensure_workspace_env
+    from robian_msgs_py.launch import NodeProcess, find_executable, ros_args, wait_all
+
+    apply_dds_defaults()
+    ensure_workspace_env()
+    out = tmp_path_factory.mktemp("render") / "human25"
+    logs = out.parent / "logs"
+    graph = [
+        ("recorder", [sys.executable, "-m", "robian_msgs_py.recorder", "-o", str(out)]),
+        (
+            "gait_player",
+            [
+                find_executable("robian_control", "gait_player"),
+                *ros_args({"model": "human25", "pattern": "human", "use_sim_time": True}),
+            ],
+        ),
+        (
+            "sim_node",
+            [
+                find_executable("robian_sim", "sim_node"),
+                *ros_args(
+                    {
+                        "model": "human25",
+                        "duration": DURATION_S,
+                        "expected_subscribers": 2,  # recorder and gait_player
+                        "start_timeout": 120.0,
+                        "lockstep_timeout": 60.0,
+                    }
+                ),
+            ],
+        ),
+    ]
+    procs = [NodeProcess(n, argv, logs / f"{n}.log") for n, argv in graph]
+    try:
+        ok = wait_all([procs[2], procs[0]], 240.0)
+        if not ok or procs[2].returncode != 0 or procs[0].returncode != 0:
+            tails = "\n".join(f"--- {p.name}\n{p.tail(8)}" for p in procs)
+            raise RuntimeError(f"the human25 run did not finish cleanly:\n{tails}")
+    finally:
+        for p in procs:
+            p.stop(grace_s=5.0)
+    return out
+
+
+def test_load_states_puts_the_recorded_base_and_joints_into_qpos(human_bag):
+    import mujoco
+
+    from robian_msgs_py import convert as cv
+    from robian_msgs_py.decoded import read_decoded
+
+    st = render.load_states(human_bag)
+    assert st.model_source == "robot_description"
+    msgs = read_decoded(human_bag, {contract.ODOM.name, contract.JOINT_STATES.name})
+    js, odom = msgs[contract.JOINT_STATES.name], msgs[contract.ODOM.name]
+    assert len(st.t) == len(js) == round(DURATION_S * contract.CONTROL_RATE_HZ) + 1
+    k = len(js) - 1
+    pos, quat, _, _ = cv.odometry_arrays(odom[k])
+    free = st.model.jnt_qposadr[st.model.body_jntadr[st.model.body("pelvis").id]]
+    np.testing.assert_allclose(st.qpos[k, free : free + 3], pos)
+    np.testing.assert_allclose(st.qpos[k, free + 3 : free + 7], quat)
+    knee = st.model.jnt_qposadr[st.model.joint("left_knee_pitch").id]
+    assert st.qpos[k, knee] == js[k].position[list(js[k].name).index("left_knee_pitch")]
+    # The rendering model's kinematics place the feet on the floor at the start.
+    d = mujoco.MjData(st.model)
+    d.qpos[:] = st.qpos[0]
+    mujoco.mj_kinematics(st.model, d)
+    sole = d.site_xpos[st.model.site("left_foot_sole").id]
+    assert abs(sole[2]) < 0.01
+
+
+def test_frame_indices_pick_the_nearest_states():
+    t = np.arange(0, 1.0001, 0.002)
+    idx = render.frame_indices(t, 30.0)
+    assert len(idx) == 31
+    np.testing.assert_allclose(t[idx], np.arange(31) / 30.0, atol=0.001 + 1e-12)
+    with pytest.raises(ValueError):
+        render.frame_indices(t, 0.0)
+
+
+def test_render_writes_non_blank_frames_and_an_mp4(gl_backend, human_bag, tmp_path):
+    import matplotlib.image
+
+    mp4 = tmp_path / "walk.mp4"
+    frames = tmp_path / "frames"
+    r = render.render_bag(human_bag, mp4, frames, fps=20.0, width=160, height=120)
+    n = int(DURATION_S * 20) + 1
+    assert r.frames == n and r.backend == gl_backend
+    pngs = sorted(frames.glob("frame_*.png"))
+    assert len(pngs) == n
+    first = matplotlib.image.imread(pngs[0])
+    last = matplotlib.image.imread(pngs[-1])
+    assert first.shape[:2] == (120, 160)
+    # Not blank: floor, sky and robot give a spread of intensities, and the body (dark
+    # segments against the light floor and sky) covers a visible part of the image.
+    assert first[..., :3].std() > 0.05
+    dark = (first[..., :3].mean(axis=2) < 0.35).mean()
+    assert 0.005 < dark < 0.6, dark
+    assert not np.array_equal(first, last)  # the time overlay at least moves on
+    assert r.contact_sheet.read_bytes()[:8] == PNG_MAGIC
+    if r.mp4 is None:
+        pytest.skip(f"no video encoder: {r.notes}")
+    data = mp4.read_bytes()
+    assert data[4:8] == b"ftyp" and len(data) > 1000
+    import imageio_ffmpeg
+
+    nframes, _ = imageio_ffmpeg.count_frames_and_secs(str(mp4))
+    assert nframes == n
+
+
+def test_render_without_video_keeps_frames_and_a_contact_sheet(gl_backend, human_bag, tmp_path):
+    r = render.render_bag(human_bag, None, tmp_path / "f", fps=10.0, width=96, height=64)
+    assert r.mp4 is None and r.frames == int(DURATION_S * 10) + 1
+    assert r.contact_sheet == tmp_path / "f" / "contact_sheet.png"
+    assert r.contact_sheet.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_cli_bad_input_is_one_line(human_bag, tmp_path):
+    cases = [
+        ([str(tmp_path / "missing")], "does not exist"),
+        ([str(human_bag), "--width", "101"], "even number"),
+        ([str(human_bag), "--fps", "0"], "--fps"),
+        ([str(human_bag), "--out", str(tmp_path / "walk.avi")], ".mp4"),
+    ]
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    cases.append(([str(empty), "--out", str(tmp_path / "w.mp4")], None))
+    for argv, text in cases:
+        with pytest.raises(CliError) as exc:
+            main(argv)
+        msg = str(exc.value)
+        assert "\n" not in msg, msg
+        if text:
+            assert text in msg, msg
+
+
+def test_bag_without_states_says_so(human_bag, tmp_path):
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    src = next(human_bag.glob("*.mcap"))
+    dst = tmp_path / "wrench_only.mcap"
+    with open(src, "rb") as f_in, open(dst, "wb") as f_out:
+        w = Writer(f_out)
+        w.start(profile="ros2", library="test_render")
+        ids: dict[int, int] = {}
+        for schema, ch, msg in make_reader(f_in).iter_messages(
+            topics=[contract.TORSO_WRENCH.name]
+        ):
+            if ch.id not in ids:
+                sid = w.register_schema(schema.name, schema.encoding, schema.data)
+                ids[ch.id] = w.register_channel(ch.topic, ch.message_encoding, sid)
+            w.add_message(ids[ch.id], msg.log_time, msg.data, msg.publish_time)
+        w.finish()
+    with pytest.raises(render.RenderError, match="has no /odom, /joint_states"):
+        render.load_states(dst)
