@@ -5,6 +5,7 @@ the simulator node.
 """
 
 import logging
+import warnings
 
 __version__ = "0.1.0"
 
@@ -21,6 +22,8 @@ def _mujoco_warning(message: str) -> None:
     if not message.startswith(_HARMLESS):
         _LOG.warning(message)
 
+
+warnings.filterwarnings("ignore", message=_HARMLESS[0], category=UserWarning)
 
 try:
     import mujoco as _mujoco
