@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from robian_control.evaluation import STANCE_LOAD_FRACTION
+from robian_control.zmp import FootWrench, convex_hull, zmp_from_feet
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py.decoded import read_decoded
@@ -96,10 +97,12 @@ FIGURES: dict[str, str] = {
         "with their strokes, velocities and accelerations (paper Fig. 8)."
     ),
     "zmp": (
-        "ZMP (filtered and raw) with the outline of the supporting sole(s) over time (paper "
-        "Fig. 9): top view, x and y against the support polygon's extent, and the signed "
-        "margin to the outline (positive inside). The outline is the hull of the loaded "
-        "feet's contact spheres placed by forward kinematics from /odom and /joint_states."
+        "ZMP with the outline of the supporting sole(s) over time (paper Fig. 9): top view, "
+        "x and y against the outline's extent, and the signed margin to the outline "
+        "(positive inside). The outline is the hull of the loaded feet's contact spheres "
+        "placed by forward kinematics from /odom and /joint_states; the ground-truth ZMP is "
+        "computed from the recorded foot wrenches in the same placement; the controller's "
+        "/zmp/filtered and /zmp (its own frame, from leg odometry) are drawn when recorded."
     ),
     "ground_reaction": (
         "Ground reaction per foot in body weights (sole frame: normal, fore-aft, lateral), "
@@ -314,28 +317,6 @@ def match_stamps(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     pos = {int(s): i for i, s in enumerate(b)}
     ia = [i for i, s in enumerate(a) if int(s) in pos]
     return np.array(ia, dtype=int), np.array([pos[int(a[i])] for i in ia], dtype=int)
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (M, 2) of 2-D points (N, 2) (Andrew's monotone chain)."""
-    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points)[:, :2]})
-    if len(pts) <= 2:
-        return np.array(pts)
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
 
 
 def polygon_margin(p: np.ndarray, hull: np.ndarray) -> float:
@@ -687,14 +668,29 @@ class FootGeometry:
     """Per-sample foot contact points in the world, from forward kinematics.
 
     t (N,) [s], stamps (N,) [ns]; points[side] (N, P, 3) [m] contact sphere centres;
-    load[side] (N,) normal force [N]; weight [N].
+    sole_pos[side] (N, 3) [m] and sole_rot[side] (N, 3, 3): the sole site's frame, in
+    which /foot_contact/<side> is given; wrench[side] (N, 6) that wrench; load[side] (N,)
+    its normal force [N]; weight [N].
     """
 
     t: np.ndarray
     stamps: np.ndarray
     points: dict[str, np.ndarray]
+    sole_pos: dict[str, np.ndarray]
+    sole_rot: dict[str, np.ndarray]
+    wrench: dict[str, np.ndarray]
     load: dict[str, np.ndarray]
     weight: float
+
+    def zmp(self, k: int) -> np.ndarray | None:
+        """Ground-truth ZMP [x y z] of sample k from the recorded foot wrenches placed by
+        forward kinematics (robian_control.zmp.zmp_from_feet), None in the air."""
+        feet = {
+            s: FootWrench(self.sole_pos[s][k], self.sole_rot[s][k], self.wrench[s][k])
+            for s in self.points
+        }
+        p, _ = zmp_from_feet(feet)
+        return p
 
 
 def foot_geometry(data: BagData) -> FootGeometry:
@@ -741,6 +737,9 @@ def foot_geometry(data: BagData) -> FootGeometry:
     if not all(geoms.values()):
         raise FigureSkipped("the model has no <side>_contact_* spheres")
     pts = {side: np.zeros((n, len(g), 3)) for side, g in geoms.items()}
+    sites = {side: model.site(f"{side}_foot_sole").id for side in contract.SIDES}
+    spos = {side: np.zeros((n, 3)) for side in sites}
+    srot = {side: np.zeros((n, 3, 3)) for side in sites}
     for k in range(n):
         d.qpos[free : free + 3] = od.data["pos"][io[k]]
         d.qpos[free + 3 : free + 7] = od.data["quat"][io[k]]
@@ -749,41 +748,90 @@ def foot_geometry(data: BagData) -> FootGeometry:
         mujoco.mj_kinematics(model, d)
         for side, g in geoms.items():
             pts[side][k] = d.geom_xpos[g]
+            spos[side][k] = d.site_xpos[sites[side]]
+            srot[side][k] = d.site_xmat[sites[side]].reshape(3, 3)
+    wrench = {"left": fl.data["w"][il], "right": fr.data["w"][ir]}
     geo = FootGeometry(
         t=stamps * 1e-9,
         stamps=stamps,
         points=pts,
-        load={"left": fl.data["w"][il, 2], "right": fr.data["w"][ir, 2]},
+        sole_pos=spos,
+        sole_rot=srot,
+        wrench=wrench,
+        load={side: w[:, 2] for side, w in wrench.items()},
         weight=data.body_mass() * GRAVITY,
     )
     data._cache["feet"] = geo
     return geo
 
 
+def _support(geo: FootGeometry, g: int, thr: float) -> np.ndarray | None:
+    """Hull (M, 2) of the loaded feet's contact points at sample g, None in the air."""
+    loaded = [s for s in contract.SIDES if geo.load[s][g] > thr]
+    if not loaded:
+        return None
+    return convex_hull(np.concatenate([geo.points[s][g][:, :2] for s in loaded]))
+
+
+def _margins(zmp: np.ndarray, idx: np.ndarray, geo: FootGeometry, thr: float) -> np.ndarray:
+    """Signed margin [m] of each ZMP row to the support outline at geometry sample idx."""
+    out = np.full(len(idx), np.nan)
+    for k, g in enumerate(idx):
+        hull = _support(geo, g, thr)
+        if hull is not None and np.all(np.isfinite(zmp[k, :2])):
+            out[k] = polygon_margin(zmp[k, :2], hull)
+    return out
+
+
+def _margin_numbers(t: np.ndarray, margin: np.ndarray) -> dict[str, Any]:
+    ok = np.isfinite(margin)
+    res: dict[str, Any] = {"samples_supported": int(ok.sum()), "samples_in_air": int((~ok).sum())}
+    if ok.any():
+        res["min_margin_m"] = _r(np.nanmin(margin))
+        res["fraction_margin_ge_10mm"] = _r(np.mean(margin[ok] >= ZMP_MARGIN_M))
+        res["fraction_outside"] = _r(np.mean(margin[ok] < 0.0))
+    for name, a, b in stages(t[0], t[-1]):
+        sel = ok & (t >= a) & (t < b)
+        if sel.any():
+            res.setdefault("fraction_margin_ge_10mm_by_stage", {})[name] = _r(
+                np.mean(margin[sel] >= ZMP_MARGIN_M)
+            )
+    return res
+
+
 def fig_zmp(data: BagData, out: Path) -> dict:
-    """Paper Fig. 9: ZMP with the sole outlines over time and the margin to them."""
-    topics = [t for t in (contract.ZMP_FILTERED.name, contract.ZMP.name) if data.has(t)]
-    if not topics:
-        raise FigureSkipped(f"the bag has no {contract.ZMP_FILTERED.name} or {contract.ZMP.name}")
+    """Paper Fig. 9: ZMP with the sole outlines over time and the margin to them.
+
+    Draws the controller's /zmp/filtered and /zmp when recorded, and always the
+    ground-truth ZMP computed here from the recorded foot wrenches placed by forward
+    kinematics (so a bag without a ZMP controller, or a controller whose odometry
+    drifts, is still judged against the real sole outlines).
+    """
     geo = foot_geometry(data)
-    main = data.points(topics[0])
-    im, ig = match_stamps(main.stamps, geo.stamps)
-    if len(im) < 2:
-        raise FigureSkipped(f"{topics[0]} shares fewer than 2 stamps with the foot states")
     thr = EVENT_LOAD_FRACTION * geo.weight
-    t = main.t[im]
-    zmp = main.data["p"][im]
-    margin = np.full(len(im), np.nan)
-    ext = np.full((len(im), 4), np.nan)  # xmin, xmax, ymin, ymax of the support polygon
-    support = np.zeros(len(im), dtype=int)
-    for k, g in enumerate(ig):
-        loaded = [s for s in contract.SIDES if geo.load[s][g] > thr]
-        support[k] = len(loaded)
-        if not loaded:
-            continue
-        hull = convex_hull(np.concatenate([geo.points[s][g][:, :2] for s in loaded]))
-        margin[k] = polygon_margin(zmp[k, :2], hull)
-        ext[k] = [hull[:, 0].min(), hull[:, 0].max(), hull[:, 1].min(), hull[:, 1].max()]
+    t = geo.t
+    truth = np.full((len(t), 3), np.nan)
+    for k in range(len(t)):
+        p = geo.zmp(k)
+        if p is not None:
+            truth[k] = p
+    series = [("ground truth (contacts + FK)", t, truth, np.arange(len(t)))]
+    for tp in (contract.ZMP_FILTERED.name, contract.ZMP.name):
+        if data.has(tp):
+            s = data.points(tp)
+            im, ig = match_stamps(s.stamps, geo.stamps)
+            if len(im):
+                series.append((tp, s.t[im], s.data["p"][im], ig))
+    ext = np.full((len(t), 4), np.nan)  # xmin, xmax, ymin, ymax of the support outline
+    for k in range(len(t)):
+        hull = _support(geo, k, thr)
+        if hull is not None:
+            ext[k] = [hull[:, 0].min(), hull[:, 0].max(), hull[:, 1].min(), hull[:, 1].max()]
+    styles = {
+        "ground truth (contacts + FK)": {"color": "C2", "lw": 1.0, "ls": "--"},
+        contract.ZMP_FILTERED.name: {"color": "k", "lw": 1.2},
+        contract.ZMP.name: {"color": "0.6", "lw": 0.5},
+    }
     plt = _plt()
     fig = plt.figure(figsize=(13, 12))
     gs = fig.add_gridspec(4, 1, height_ratios=(1.6, 1, 1, 1))
@@ -803,55 +851,51 @@ def fig_zmp(data: BagData, out: Path) -> dict:
                     lw=0.8 * alpha,
                 )
         ax_top.plot([], [], color=colours[side], lw=3, alpha=0.5, label=f"{side} sole (stances)")
-    for tp, style in zip(
-        topics, ({"color": "k", "lw": 1.2}, {"color": "0.6", "lw": 0.5}), strict=False
-    ):
-        s = data.points(tp)
-        ax_top.plot(s.data["p"][:, 0], s.data["p"][:, 1], label=tp, **style)
+    for name, _, p, _ in series:
+        ax_top.plot(p[:, 0], p[:, 1], label=name, **styles[name])
     ax_top.set_aspect("equal", adjustable="datalim")
     ax_top.set_xlabel("x [m] (forward)")
     ax_top.set_ylabel("y [m] (left)")
-    ax_top.set_title(f"top view, frame {main.names[0]!r}")
+    frames = {n: data.points(n).names[0] for n, *_ in series[1:]}
+    ax_top.set_title(
+        "top view; world frame"
+        + (f" (controller's ZMP in {sorted(set(frames.values()))})" if frames else ""),
+        fontsize=9,
+    )
     ax_top.legend(fontsize=8, loc="best")
     ax_top.grid(alpha=0.3)
     ax_x, ax_y, ax_m = (fig.add_subplot(gs[i]) for i in (1, 2, 3))
     for ax, c, lo, hi in ((ax_x, 0, 0, 1), (ax_y, 1, 2, 3)):
         shade_stages(ax, t[0], t[-1], label=ax is ax_x)
         ax.fill_between(
-            t, ext[:, lo], ext[:, hi], color="C2", alpha=0.25, lw=0, label="support polygon extent"
+            t, ext[:, lo], ext[:, hi], color="C2", alpha=0.2, lw=0, label="sole outline extent"
         )
-        for tp, style in zip(
-            topics, ({"color": "k", "lw": 1.0}, {"color": "0.6", "lw": 0.5}), strict=False
-        ):
-            s = data.points(tp)
-            ax.plot(s.t, s.data["p"][:, c], label=tp, **style)
+        for name, ts, p, _ in series:
+            ax.plot(ts, p[:, c], label=name, **styles[name])
         ax.set_ylabel(f"ZMP {'xy'[c]} [m]")
         ax.grid(alpha=0.3)
     ax_x.legend(fontsize=7, loc="upper left")
     shade_stages(ax_m, t[0], t[-1], label=False)
-    ax_m.plot(t, 1e3 * margin, color="k", lw=0.9)
-    ax_m.axhline(1e3 * ZMP_MARGIN_M, color="C3", ls="--", lw=0.8, label="10 mm")
+    numbers: dict[str, Any] = {"frames": frames}
+    for name, ts, p, ig in series:
+        m = _margins(p, ig, geo, thr)
+        ax_m.plot(ts, 1e3 * m, **styles[name], label=name)
+        key = "ground_truth" if name.startswith("ground truth") else name
+        numbers[key] = _margin_numbers(ts, m)
+    ax_m.axhline(1e3 * ZMP_MARGIN_M, color="C3", ls=":", lw=0.8, label="10 mm")
     ax_m.axhline(0.0, color="0.3", lw=0.6)
-    ax_m.set_ylabel(f"margin of {topics[0]}\nto the outline [mm]")
+    ax_m.set_ylabel("margin to the\nsole outline [mm]")
     ax_m.set_xlabel("t [s]")
     ax_m.legend(fontsize=7)
     ax_m.grid(alpha=0.3)
     fig.suptitle("ZMP coordinates with the sole outlines (paper Fig. 9)")
     _save(fig, out / "zmp.png")
-    numbers: dict[str, Any] = {"topic": topics[0], "frame": main.names[0]}
-    ok = np.isfinite(margin)
-    numbers["samples_supported"] = int(ok.sum())
-    numbers["samples_in_air"] = int((~ok).sum())
-    if ok.any():
-        numbers["min_margin_m"] = _r(np.nanmin(margin))
-        numbers["fraction_margin_ge_10mm"] = _r(np.mean(margin[ok] >= ZMP_MARGIN_M))
-        numbers["fraction_outside"] = _r(np.mean(margin[ok] < 0.0))
-    for name, a, b in stages(t[0], t[-1]):
-        sel = ok & (t >= a) & (t < b)
-        if sel.any():
-            numbers.setdefault("fraction_margin_ge_10mm_by_stage", {})[name] = _r(
-                np.mean(margin[sel] >= ZMP_MARGIN_M)
-            )
+    main = contract.ZMP_FILTERED.name if contract.ZMP_FILTERED.name in numbers else "ground_truth"
+    numbers["main"] = main
+    # Headline figures: those of the controller's filtered ZMP (issue 9) if recorded.
+    for k in ("min_margin_m", "fraction_margin_ge_10mm", "samples_supported"):
+        if k in numbers[main]:
+            numbers[k] = numbers[main][k]
     return numbers
 
 
@@ -1263,9 +1307,9 @@ def _headline(summary: dict) -> list[tuple[str, str]]:
     if "fraction_margin_ge_10mm" in z:
         rows.append(
             (
-                "ZMP margin",
-                f"{100 * z['fraction_margin_ge_10mm']:.1f} % of supported samples "
-                f">= 10 mm inside the sole outline (min {1e3 * z['min_margin_m']:.1f} mm)",
+                f"ZMP margin ({z.get('main', '')})",
+                f"{100 * z['fraction_margin_ge_10mm']:.1f} % of supported samples >= 10 mm "
+                f"inside the sole outline (min {1e3 * z['min_margin_m']:.1f} mm)",
             )
         )
     return rows

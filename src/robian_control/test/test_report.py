@@ -102,8 +102,14 @@ def test_summary_coupling_and_equivalence_numbers(robian_bag, full_report):
     # The GSE's vertical input (paper Fy) is reproduced by the MuJoCo RPPP along its laws.
     assert eq["paper_Fy"]["nrms"] < 0.02
     zmp = s["figures"]["zmp"]["numbers"]
+    assert zmp["main"] == contract.ZMP_FILTERED.name
     assert zmp["samples_supported"] > 0
     assert 0.0 <= zmp["fraction_margin_ge_10mm"] <= 1.0
+    # Standing on both feet in the positioning stage, the ground-truth ZMP (recorded foot
+    # wrenches placed by forward kinematics) lies well inside the outline of both soles.
+    truth = zmp["ground_truth"]
+    assert truth["samples_in_air"] == 0
+    assert truth["fraction_margin_ge_10mm_by_stage"]["positioning"] == 1.0
     grf = s["figures"]["ground_reaction"]["numbers"]
     # Standing still at the start on both feet: each carries a share of the body weight.
     assert grf["per_foot"]["left"]["peak_bw"] > 0.3
