@@ -52,8 +52,8 @@ from robian_msgs_py.bag.msgdefs import DefinitionNotFound, message_definition
 from robian_msgs_py.bag.qos import qos_dict_from_rclpy, qos_dict_from_spec
 from robian_msgs_py.bag.writer import BagWriter
 
-#: A header stamp further than this from /clock is not sim time [ns].
-STAMP_SANITY_NS = 10_000_000_000
+#: Stamps within this of the wall clock are wall time [ns]; sim time starts near 0.
+WALL_NEAR_NS = 86_400 * 1_000_000_000
 
 
 def has_leading_stamp(type_name: str) -> bool:
@@ -141,6 +141,8 @@ class Recorder:
             # [s] wall: messages are held this long for /clock; none and no /clock
             # publisher on the graph by then: wall time
             "clock_wait": 2.0,
+            "drain_quiet": 0.3,  # [s] wall, see should_stop()
+            "drain_max": 60.0,  # [s] wall
         }
         for name, value in defaults.items():
             node.declare_parameter(name, overrides.get(name, value))
@@ -354,7 +356,12 @@ class Recorder:
         clock = self.clock_ns if self.clock_ns is not None else 0
         if st.stamped:
             stamp = cdr_stamp_ns(data)
-            if stamp > 0 and (self.clock_ns is None or abs(stamp - clock) < STAMP_SANITY_NS):
+            # A node that stamps with wall time while /clock runs sim time (forgot
+            # use_sim_time) would put its messages decades away: take /clock then.
+            # (Not a distance to the latest /clock: under load one topic's backlog is
+            # taken seconds ahead of another's.)
+            wall_stamp = abs(stamp - recv) < WALL_NEAR_NS < abs(clock - recv)
+            if stamp > 0 and not wall_stamp:
                 return stamp
         return clock
 
@@ -426,12 +433,15 @@ class Recorder:
         """Whether the run ended and the late messages have drained.
 
         After run_state done/aborted the recorder keeps taking messages until none came
-        for 0.3 s (the last tick's outputs of other nodes), 3 s at most.
+        for ``drain_quiet`` s: what DDS has already delivered to its readers (a backlog
+        when the recorder lags) and the last tick's outputs of the other nodes; at most
+        ``drain_max`` s, against a publisher that never stops.
         """
         if self.stop_time is None:
             return False
         now = time.monotonic()
-        return now - self.last_msg_wall > 0.3 or now - self.stop_time > 3.0
+        quiet = now - self.last_msg_wall > self.params["drain_quiet"]
+        return quiet or now - self.stop_time > self.params["drain_max"]
 
     def loss_report(self) -> dict[str, str]:
         """custom_data entries describing losses (rosbag2 custom_data is str -> str)."""

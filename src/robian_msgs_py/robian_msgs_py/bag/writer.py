@@ -29,8 +29,10 @@ from robian_msgs_py.bag.qos import QosDict, dump_yaml, qos_yaml
 #: rosbag2 metadata version written (Jazzy).
 METADATA_VERSION = 9
 ROS_DISTRO = "jazzy"
-#: Default longest log-time span of one chunk [s]: bounds what SIGKILL can lose.
-CHUNK_INTERVAL_S = 0.5
+#: Default longest log-time span of one chunk [s]: bounds what SIGKILL can lose. The
+#: messages lost with the chunk in progress span less than this plus one sample period
+#: of each topic, so 0.4 s keeps the loss under the 0.5 s that DESIGN section 5 allows.
+CHUNK_INTERVAL_S = 0.4
 #: Default largest uncompressed chunk [bytes] (rosbag2's MCAP default is 768 KiB).
 CHUNK_SIZE = 512 * 1024
 COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
@@ -158,7 +160,8 @@ class BagWriter:
         )
         self._mcap.start(profile="ros2", library=library)
         self._interval_ns = int(chunk_interval_s * 1e9)
-        self._chunk_first: int | None = None
+        self._chunk_first: int | None = None  # smallest log time in the chunk [ns]
+        self._chunk_last: int | None = None  # largest [ns]
         self._chunk_bytes = 0
         self._chunk_size = chunk_size
         self._schemas: dict[str, int] = {}
@@ -227,11 +230,18 @@ class BagWriter:
         t = self._topics.get(topic)
         if t is None:
             raise KeyError(f"topic {topic!r} was not added to the bag (add_topic first)")
+        # Log times need not increase (topics are taken in any interleaving): the
+        # chunk's span is max - min over its messages, kept below the interval.
         if self._chunk_first is None:
-            self._chunk_first = log_time_ns
-        elif abs(log_time_ns - self._chunk_first) >= self._interval_ns:
-            self.flush()
-            self._chunk_first = log_time_ns
+            self._chunk_first = self._chunk_last = log_time_ns
+        else:
+            lo = min(self._chunk_first, log_time_ns)
+            hi = max(self._chunk_last, log_time_ns)
+            if hi - lo >= self._interval_ns:
+                self.flush()
+                self._chunk_first = self._chunk_last = log_time_ns
+            else:
+                self._chunk_first, self._chunk_last = lo, hi
         self._mcap.add_message(
             t.channel_id,
             log_time=log_time_ns,
