@@ -947,8 +947,8 @@ def _run_phases(
 
     joint, step = probe_joint(ck.model)
     k = ck.names.index(joint)
-    group = next(t.name for t, js_ in ck.groups if joint in js_)
-    q_hold = float(ck.hold[group][next(js_ for t, js_ in ck.groups if joint in js_).index(joint)])
+    topic, joints = next((t, js_) for t, js_ in ck.groups if joint in js_)
+    q_hold = float(ck.hold[topic.name][joints.index(joint)])
 
     def q_now() -> float:
         return float(ck.js_q[-1][k])
