@@ -205,6 +205,11 @@ def test_garbage_chunk_is_skipped_and_named(bag, tmp_path):
     readable = int(next(x for x in p.stdout.splitlines() if x.startswith("Messages:")).split()[1])
     assert readable < 2 * N + 1
     assert readable >= 2 * N + 1 - 2 * 250  # one chunk (< 0.5 s of 2 topics) is lost
+    # play says the same and plays what is readable (no subscriber: nothing to wait for)
+    p = cli("bag", "play", str(b), "--rate", "50")
+    assert p.returncode == 0 and "Traceback" not in p.stderr, p.stderr
+    assert f"damaged chunk at byte {chunk.chunk_start_offset}" in p.stderr
+    assert f"played {readable} messages" in p.stderr
 
 
 def test_damaged_framing_resynchronises(bag, tmp_path):
