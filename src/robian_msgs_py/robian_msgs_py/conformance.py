@@ -208,6 +208,8 @@ class ConformanceReport:
     checks: list[CheckResult] = field(default_factory=list)
     robot_exit: int | None = None
     robot_log: str = ""
+    #: wall_s [s], checker_cpu_s [s] (this process), joint_states (messages received)
+    stats: dict[str, float] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -240,6 +242,11 @@ class ConformanceReport:
             f"{'PASSED' if self.passed else 'FAILED'}: {len(self.checks) - n_fail} of "
             f"{len(self.checks)} checks ok ({n_fail} failed), {self.model}, "
             f"{'passive' if self.passive else 'active'}, clock {self.clock_mode}"
+            + (
+                f"; {self.stats['joint_states']} joint states in {self.stats['wall_s']:.1f} s"
+                if self.stats
+                else ""
+            )
         )
         return "\n".join(lines)
 
@@ -434,6 +441,7 @@ class _Checker:
         self.accel_n = 0
         self.accel_rest: tuple[np.ndarray, int] | None = None
         self.description = ""
+        self.odom_children: set[str] = set()
         self.run_states: list[str] = []
         self.pubs = {}
         self.groups = () if passive else command_groups(model)
@@ -487,6 +495,8 @@ class _Checker:
             w = cv.wrench_array(msg)
             if not np.all(np.isfinite(w)):
                 s.fault("finite", f"non-finite wrench {w.tolist()} at stamp {s.stamps[-1]} ns")
+        elif topic == contract.ODOM.name:
+            self.odom_children.add(msg.child_frame_id)
         elif topic == contract.ROBOT_DESCRIPTION.name:
             self.description = msg.data
         elif topic == contract.RUN_STATE.name:
@@ -670,6 +680,7 @@ def check_robot(
     checker = _Checker(model, passive, rate_hz, f"robian_conformance_{os.getpid()}")
     checker.quat_tol = tolerances.quat
     robot = RobotProcess(command, env)
+    t0, cpu0 = time.monotonic(), time.process_time()
     try:
         _run_checks(
             report,
@@ -687,6 +698,11 @@ def check_robot(
             checker.pubs[contract.ESTOP.name].publish(contract.ESTOP.msg_class(data=False))
         report.robot_exit = robot.stop()
         report.robot_log = robot.tail(20)
+        report.stats = {
+            "wall_s": round(time.monotonic() - t0, 3),
+            "checker_cpu_s": round(time.process_time() - cpu0, 3),
+            "joint_states": checker.streams[contract.JOINT_STATES.name].count,
+        }
         checker.close()
     return report
 
@@ -728,6 +744,7 @@ def _run_checks(
         exited(exc)
     # what was received is checked whatever stopped the sequence
     _check_streams(report, ck, tol)
+    _check_odom_child(report, ck)
     _check_plausibility(report, ck, limits, tol)
     report.checks.extend(behaviour)
 
@@ -1121,6 +1138,23 @@ def _check_streams(report: ConformanceReport, ck: _Checker, tol: Tolerances) -> 
                 else f"{frame!r}",
             )
         )
+
+
+def _check_odom_child(report: ConformanceReport, ck: _Checker) -> None:
+    """/odom's twist frame (child_frame_id) is the floating base (REP-105)."""
+    if ck.streams[contract.ODOM.name].count == 0:
+        return
+    wrong = sorted(ck.odom_children - {contract.FRAME_BASE})
+    report.checks.append(
+        CheckResult(
+            f"child frame {contract.ODOM.name}",
+            FAIL if wrong else PASS,
+            f"{contract.ODOM.name} child_frame_id {', '.join(map(repr, wrong))}; contract "
+            f"{contract.FRAME_BASE!r}"
+            if wrong
+            else repr(contract.FRAME_BASE),
+        )
+    )
 
 
 def _check_plausibility(

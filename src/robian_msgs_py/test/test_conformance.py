@@ -153,6 +153,7 @@ def check_sim_report(report, mode: str) -> None:
     for t in ROBOT_TOPICS:
         assert f"rate {t.name}" in names and f"stamps {t.name}" in names
     assert {f"frame {t.name}" for t in (c.IMU, c.FOOT_CONTACT_LEFT, c.ODOM)} <= names
+    assert f"child frame {c.ODOM.name}" in names
     assert report.robot_exit is not None  # stopped, not left running
 
 
