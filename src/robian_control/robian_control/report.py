@@ -114,6 +114,11 @@ FIGURES: dict[str, str] = {
         "positive; hip and knee extensor, ankle plantarflexor moments positive; power "
         "positive when generated. Stages of the schedule shaded."
     ),
+    "gait_cycles": (
+        "The same sagittal curves over the normalised gait cycle (0-100 %, heel strike to "
+        "the next heel strike of the same foot; thin: each cycle, thick: mean, dashed: the "
+        "commanded angle), with the mean toe-off, as gait labs report them."
+    ),
     "tracking": (
         "Joint tracking: the command of tick k against the measured position at tick k+1 "
         "(leg, upper body and RPPP commands, whichever the run has)."
@@ -853,7 +858,16 @@ def fig_zmp(data: BagData, out: Path) -> dict:
         ax_top.plot([], [], color=colours[side], lw=3, alpha=0.5, label=f"{side} sole (stances)")
     for name, _, p, _ in series:
         ax_top.plot(p[:, 0], p[:, 1], label=name, **styles[name])
-    ax_top.set_aspect("equal", adjustable="datalim")
+    # Frame the soles (a ZMP far outside them, e.g. after a fall, is clipped here and
+    # shown in full in the time plots below).
+    loaded = np.concatenate(
+        [geo.points[s][geo.load[s] > thr][:, :, :2].reshape(-1, 2) for s in contract.SIDES]
+    )
+    if len(loaded):
+        lo, hi = loaded.min(axis=0), loaded.max(axis=0)
+        ax_top.set_xlim(lo[0] - 0.15, hi[0] + 0.15)
+        ax_top.set_ylim(lo[1] - 0.08, hi[1] + 0.08)
+    ax_top.set_aspect("equal", adjustable="box")
     ax_top.set_xlabel("x [m] (forward)")
     ax_top.set_ylabel("y [m] (left)")
     frames = {n: data.points(n).names[0] for n, *_ in series[1:]}
@@ -1042,6 +1056,119 @@ def fig_joint_kinetics(data: BagData, out: Path) -> dict:
     return numbers
 
 
+#: Points of the normalised gait cycle (0 to 100 % in 1 % steps, as gait labs report).
+CYCLE_POINTS = 101
+
+
+def gait_cycles(data: BagData, side: str) -> tuple[list[tuple[float, float]], list[float]]:
+    """Gait cycles of one foot: [(t_strike, t_next_strike)] [s] and the toe-off of each
+    cycle as a fraction of it (heel strike to heel strike of the same foot)."""
+    topic = contract.FOOT_CONTACT_LEFT.name if side == "left" else contract.FOOT_CONTACT_RIGHT.name
+    data.need(topic)
+    s = data.wrench(topic)
+    spans = stance_spans(s.data["w"][:, 2], EVENT_LOAD_FRACTION * data.body_mass() * GRAVITY)
+    strikes = [k0 for k0, _ in spans if k0 > 0]
+    cycles, toe = [], []
+    for a, b in zip(strikes[:-1], strikes[1:], strict=True):
+        end = next(k1 for k0, k1 in spans if k0 == a)
+        cycles.append((float(s.t[a]), float(s.t[b])))
+        toe.append(float((s.t[end - 1] - s.t[a]) / (s.t[b] - s.t[a])))
+    return cycles, toe
+
+
+def fig_gait_cycles(data: BagData, out: Path) -> dict:
+    """Sagittal angles, moments and powers per kg over the normalised gait cycle."""
+    data.need(
+        contract.JOINT_STATES.name,
+        contract.FOOT_CONTACT_LEFT.name,
+        contract.FOOT_CONTACT_RIGHT.name,
+    )
+    js = data.joint_states()
+    mass = data.body_mass()
+    cyc = {side: gait_cycles(data, side) for side in contract.SIDES}
+    if not any(c for c, _ in cyc.values()):
+        raise FigureSkipped(
+            "no complete gait cycle (two heel strikes of the same foot) in the run"
+        )
+    cmd = (
+        data.trajectory(contract.LEG_COMMAND.name) if data.has(contract.LEG_COMMAND.name) else None
+    )
+    x = np.linspace(0.0, 100.0, CYCLE_POINTS)
+    colours = {"left": "C0", "right": "C3"}
+    plt = _plt()
+    fig, axes = plt.subplots(3, 3, figsize=(14, 9), sharex=True)
+    numbers: dict[str, Any] = {}
+    for side in contract.SIDES:
+        cycles, toe = cyc[side]
+        numbers[side] = {
+            "cycles": len(cycles),
+            "mean_period_s": _r(float(np.mean([b - a for a, b in cycles]))) if cycles else None,
+            "mean_stance_pct": _r(100 * float(np.mean(toe)), 2) if toe else None,
+        }
+        if not cycles:
+            continue
+        for r, (suffix, _, sign, _) in enumerate(SAGITTAL):
+            name = f"{side}_{suffix}"
+            c = js.names.index(name)
+            curves = {"angle": [], "moment": [], "power": [], "command": []}
+            for a, b in cycles:
+                ph = 100.0 * (js.t - a) / (b - a)
+                sel = (js.t >= a) & (js.t <= b)
+                if sel.sum() < 3:
+                    continue
+                q, qd, e = (js.data[k][sel, c] for k in ("q", "qd", "effort"))
+                curves["angle"].append(np.interp(x, ph[sel], np.degrees(sign * q)))
+                curves["moment"].append(np.interp(x, ph[sel], -sign * e / mass))
+                curves["power"].append(np.interp(x, ph[sel], e * qd / mass))
+                if cmd is not None and name in cmd.names:
+                    cs = (cmd.t >= a) & (cmd.t <= b)
+                    if cs.sum() >= 3:
+                        cph = 100.0 * (cmd.t[cs] - a) / (b - a)
+                        cq = cmd.data["q"][cs, cmd.names.index(name)]
+                        curves["command"].append(np.interp(x, cph, np.degrees(sign * cq)))
+            for col, key in enumerate(("angle", "moment", "power")):
+                ax = axes[r][col]
+                for y in curves[key]:
+                    ax.plot(x, y, color=colours[side], lw=0.4, alpha=0.35)
+                if curves[key]:
+                    ax.plot(
+                        x,
+                        np.mean(curves[key], axis=0),
+                        color=colours[side],
+                        lw=1.6,
+                        label=f"{side} (mean of {len(curves[key])})",
+                    )
+            if curves["command"]:
+                axes[r][0].plot(
+                    x,
+                    np.mean(curves["command"], axis=0),
+                    color=colours[side],
+                    lw=1.0,
+                    ls="--",
+                    label=f"{side} command",
+                )
+            if curves["angle"]:
+                m = np.mean(curves["angle"], axis=0)
+                numbers[side][f"{suffix}_rom_deg"] = _r(float(m.max() - m.min()), 2)
+        for r in range(3):
+            for col in range(3):
+                axes[r][col].axvline(100 * np.mean(toe), color=colours[side], lw=0.8, ls=":")
+    for r, (_, label, _, mlabel) in enumerate(SAGITTAL):
+        axes[r][0].set_ylabel(f"{label} [deg]")
+        axes[r][1].set_ylabel(f"{mlabel}\n[N m/kg]")
+        axes[r][2].set_ylabel("power (+ generated)\n[W/kg]")
+        for col in range(3):
+            axes[r][col].grid(alpha=0.3)
+            axes[r][col].axhline(0.0, color="0.5", lw=0.5)
+    for col, title in enumerate(("angle", "moment / body mass", "power / body mass")):
+        axes[0][col].set_title(title)
+        axes[-1][col].set_xlabel("gait cycle [%] (heel strike to heel strike)")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("Sagittal joint curves over the normalised gait cycle (dotted: mean toe-off)")
+    _save(fig, out / "gait_cycles.png")
+    return numbers
+
+
 def tracking_errors(data: BagData, topic: str) -> tuple[np.ndarray, list[str], np.ndarray]:
     """(t [s], joint names, errors (N, J)): command of tick k minus measured q at tick k+1.
 
@@ -1170,6 +1297,7 @@ FIGURE_FUNCS: dict[str, Callable[[BagData, Path], dict]] = {
     "zmp": fig_zmp,
     "ground_reaction": fig_ground_reaction,
     "joint_kinetics": fig_joint_kinetics,
+    "gait_cycles": fig_gait_cycles,
     "tracking": fig_tracking,
     "base": fig_base,
 }

@@ -62,9 +62,11 @@ def test_full_bag_draws_every_figure_its_topics_allow(full_report):
     for name, path in full_report.figures.items():
         assert path.name == f"{name}.png"
         assert _png_ok(path), name
-    # robian16 has no walking manikin: the in-walk wrench is skipped, with the reason.
-    assert set(full_report.skipped) == {"wrench_inwalk"}
+    # robian16 has no walking manikin: the in-walk wrench is skipped, with the reason; a
+    # run of the positioning stage has no complete gait cycle.
+    assert set(full_report.skipped) == {"wrench_inwalk", "gait_cycles"}
     assert contract.TORSO_WRENCH_IN_WALK.name in full_report.skipped["wrench_inwalk"]
+    assert "no complete gait cycle" in full_report.skipped["gait_cycles"]
 
 
 def test_summary_agrees_with_the_walk_evaluation(robian_bag, full_report):
