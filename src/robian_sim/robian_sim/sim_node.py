@@ -17,11 +17,13 @@ tick k can exist.
 
 from __future__ import annotations
 
+import signal
 import sys
 import time
 
 import numpy as np
 import rclpy
+import rclpy.signals
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -257,12 +259,12 @@ class SimNode(Node):
         """Run the schedule; returns the process exit status (0 done, 1 aborted)."""
         self.sim.reset_standing()
         self.pub[contract.ROBOT_DESCRIPTION.name].publish(cv.string_msg(self.xml))
-        self.wait_for_graph(executor)
-        self.set_run_state("running")
-        self.wall_start = time.perf_counter()
         period = 1.0 / self.sim.control_rate
         stop_after_fall = float(self.get_parameter("stop_after_fall").value)
         try:
+            self.wait_for_graph(executor)
+            self.set_run_state("running")
+            self.wall_start = time.perf_counter()
             while True:
                 obs = self.sim.observe()
                 self._publish_tick(obs)
@@ -278,6 +280,7 @@ class SimNode(Node):
                     self._await_commands(executor)
                 else:
                     target = self.wall_start + (self.sim.tick + 1) * period
+                    executor.spin_once(timeout_sec=0.0)  # take commands even when late
                     remaining = target - time.perf_counter()
                     if remaining < 0:
                         self.late_ticks += 1
@@ -331,9 +334,16 @@ class SimNode(Node):
                 pass
 
 
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def main(args: list[str] | None = None) -> int:
     """Start sim_node, run the schedule, exit 0 when done and 1 when aborted."""
-    rclpy.init(args=args)
+    # rclpy's own SIGINT handler would shut the context down before we could
+    # publish "aborted" (the recorder closes the bag on it); SIGTERM does the same.
+    rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    signal.signal(signal.SIGTERM, _raise_interrupt)
     status = 1
     node = None
     try:

@@ -1,0 +1,93 @@
+"""sim_node as a process: Ctrl-C publishes "aborted" and exits 130; a missing controller
+in lockstep aborts the run with a clear error instead of freezing."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+
+from robian_msgs_py import contract
+
+REPO = Path(__file__).resolve().parents[1]
+SIM = REPO / "ros_ws" / "install" / "robian_sim" / "lib" / "robian_sim" / "sim_node"
+
+pytestmark = [pytest.mark.dds]
+
+
+@pytest.fixture
+def listener():
+    rclpy.init()
+    node = rclpy.create_node("lifecycle_listener")
+    seen: dict[str, list] = {"state": [], "js": []}
+    node.create_subscription(
+        contract.RUN_STATE.msg_class,
+        contract.RUN_STATE.name,
+        lambda m: seen["state"].append(m.data),
+        contract.RUN_STATE.qos.to_rclpy(),
+    )
+    node.create_subscription(
+        contract.JOINT_STATES.msg_class,
+        contract.JOINT_STATES.name,
+        lambda m: seen["js"].append(m),
+        contract.JOINT_STATES.qos.to_rclpy(),
+    )
+    yield node, seen
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def _spin_until(node, cond, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if cond():
+            return True
+    return False
+
+
+def test_sigint_aborts_cleanly(listener):
+    node, seen = listener
+    proc = subprocess.Popen(
+        [str(SIM), "--ros-args", "-p", "clock_mode:=realtime", "-p", "duration:=60.0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        assert _spin_until(node, lambda: len(seen["js"]) > 10, 60.0), "sim_node never ticked"
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, out[-2000:]
+    assert _spin_until(node, lambda: "aborted" in seen["state"], 10.0), seen["state"]
+    assert "Traceback" not in out
+
+
+def test_lockstep_without_controller_aborts_with_a_clear_error(listener):
+    node, seen = listener
+    proc = subprocess.run(
+        [
+            str(SIM),
+            "--ros-args",
+            "-p",
+            "lockstep_timeout:=1.0",
+            "-p",
+            "start_timeout:=2.0",
+            "-p",
+            "expected_subscribers:=0",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 1
+    text = proc.stdout + proc.stderr
+    assert "graph not ready" in text or "no command on" in text, text[-2000:]
+    assert "Traceback" not in text
