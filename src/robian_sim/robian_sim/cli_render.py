@@ -20,6 +20,12 @@ def main(argv: list[str], prog: str = "robian render") -> int:
     p.add_argument("--fps", type=float, default=30.0, help="frames per second of sim time")
     p.add_argument("--width", type=int, default=640, help="[px], even")
     p.add_argument("--height", type=int, default=480, help="[px], even")
+    p.add_argument(
+        "--azimuth",
+        type=float,
+        default=None,
+        help="camera azimuth [deg] (default 240: from the walker's left, a little ahead)",
+    )
     p.add_argument("--start", type=float, default=None, help="first time to render [s]")
     p.add_argument("--end", type=float, default=None, help="last time to render [s]")
     a = p.parse_args(argv)
@@ -45,6 +51,7 @@ def main(argv: list[str], prog: str = "robian render") -> int:
             height=a.height,
             start=a.start,
             end=a.end,
+            azimuth=a.azimuth,
         )
     except render.RenderError as exc:
         raise CliError(str(exc)) from None

@@ -31,6 +31,9 @@ import numpy as np
 
 #: Offscreen backends tried in order (MuJoCo's names, as MUJOCO_GL takes them).
 GL_BACKENDS: tuple[str, ...] = ("egl", "osmesa")
+#: Camera azimuth [deg]: looking along (cos a, sin a); 240 views the walker (walking
+#: along +x) from its left side and a little ahead.
+DEFAULT_AZIMUTH_DEG = 240.0
 #: Seconds a backend probe may take (a first EGL initialisation can be slow on a busy box).
 PROBE_TIMEOUT_S = 60.0
 
@@ -211,15 +214,24 @@ class OffscreenRenderer:
     """Draws a model's states offscreen into RGB arrays, with a camera following the pelvis.
 
     model: mujoco.MjModel; width, height [px]; backend: "egl" | "osmesa" (default:
-    select_gl_backend()). Use as a context manager, or call close().
+    select_gl_backend()); azimuth: camera azimuth [deg] (default DEFAULT_AZIMUTH_DEG).
+    Use as a context manager, or call close().
     """
 
-    def __init__(self, model, width: int = 640, height: int = 480, backend: str | None = None):
+    def __init__(
+        self,
+        model,
+        width: int = 640,
+        height: int = 480,
+        backend: str | None = None,
+        azimuth: float | None = None,
+    ):
         import mujoco
 
         if not (16 <= width <= 4096 and 16 <= height <= 4096):
             raise ValueError(f"width and height must be in 16..4096 px, got {width} x {height}")
         self.backend = backend or select_gl_backend()
+        azimuth = DEFAULT_AZIMUTH_DEG if azimuth is None else azimuth
         self.model = model
         self.width, self.height = int(width), int(height)
         # The offscreen buffer must hold the image (MuJoCo's default is 640 x 480).
@@ -232,8 +244,10 @@ class OffscreenRenderer:
         self.option = mujoco.MjvOption()
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        # A three-quarter view from the front left, as the paper's Fig. 10 sequence.
-        self.camera.azimuth = 150.0
+        # MuJoCo's azimuth is the camera's viewing direction about +z (0: looking along
+        # +x): DEFAULT_AZIMUTH_DEG looks from the walker's left and a little ahead, the
+        # oblique side view of the paper's Fig. 10 sequence.
+        self.camera.azimuth = float(azimuth)
         self.camera.elevation = -12.0
         self.camera.distance = 1.9
         self.context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
@@ -481,9 +495,10 @@ def iter_frames(
     width: int,
     height: int,
     backend: str | None = None,
+    azimuth: float | None = None,
 ) -> Iterator[tuple[float, np.ndarray]]:
-    """(t [s], RGB frame) of the recorded states idx (from select_frames)."""
-    with OffscreenRenderer(states.model, width, height, backend) as r:
+    """(t [s], RGB frame) of the recorded states idx (from select_frames); azimuth [deg]."""
+    with OffscreenRenderer(states.model, width, height, backend, azimuth) as r:
         for i in idx:
             yield float(states.t[i]), r.render(states.qpos[i], text=f"t = {states.t[i]:.2f} s")
 
@@ -498,13 +513,15 @@ def render_bag(
     start: float | None = None,
     end: float | None = None,
     sheet_frames: int = 12,
+    azimuth: float | None = None,
 ) -> RenderResult:
     """Render a bag's recorded walk: MP4 at out (if an encoder exists), PNG frames, sheet.
 
     bag: rosbag2 directory or .mcap; out: .mp4 path (None: no video); frame_dir: write
     every frame as PNG here (None: only the contact sheet's frames are kept); fps [1/s];
     width, height [px]; start, end: time window [s]; sheet_frames: frames on the contact
-    sheet (written beside the MP4 or into frame_dir as contact_sheet.png).
+    sheet (written beside the MP4 or into frame_dir as contact_sheet.png); azimuth:
+    camera azimuth [deg] (default DEFAULT_AZIMUTH_DEG).
     """
     backend = select_gl_backend()
     states = load_states(bag)
@@ -537,7 +554,7 @@ def render_bag(
     labels: list[str] = []
     n = 0
     try:
-        for k, (t, rgb) in enumerate(iter_frames(states, idx, width, height, backend)):
+        for k, (t, rgb) in enumerate(iter_frames(states, idx, width, height, backend, azimuth)):
             if writer is not None:
                 writer.write(rgb)
             if fdir is not None:
