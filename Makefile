@@ -39,9 +39,10 @@ build: $(STAMP)/build
 run: setup
 	$(VENV)/bin/robian walk
 
+LINTED := src tests conftest.py $(wildcard bench)
 lint: $(STAMP)/venv
-	$(VENV)/bin/ruff check src tests bench
-	$(VENV)/bin/ruff format --check src tests bench
+	$(VENV)/bin/ruff check $(LINTED)
+	$(VENV)/bin/ruff format --check $(LINTED)
 
 test: setup lint
 	$(VPY) -m pytest $(PYTEST_ARGS)
