@@ -13,6 +13,7 @@ import array
 import contextlib
 import importlib
 import os
+import signal
 import sys
 import time
 from collections import OrderedDict
@@ -33,8 +34,41 @@ POLL_S = 0.02
 
 
 # --------------------------------------------------------------------------
-# The CLI's own node
+# The CLI's own node, and Ctrl-C
 # --------------------------------------------------------------------------
+# rclpy's own SIGINT handler raises KeyboardInterrupt wherever the main thread
+# is, possibly inside a binding call, which then fails with a traceback of its
+# own. The CLI's handler only sets a flag; the verbs' loops check it between
+# rclpy calls (pause, spin_once) and raise KeyboardInterrupt there, which the
+# dispatcher turns into exit status 130.
+_interrupted = False
+
+
+def _on_sigint(signum, frame) -> None:
+    global _interrupted
+    _interrupted = True
+
+
+def check_interrupt() -> None:
+    """Raise KeyboardInterrupt if Ctrl-C was pressed."""
+    if _interrupted:
+        raise KeyboardInterrupt
+
+
+def pause(seconds: float = 0.0) -> None:
+    """Sleep POLL_S (or seconds [s]), then honour Ctrl-C."""
+    check_interrupt()
+    time.sleep(seconds or POLL_S)
+    check_interrupt()
+
+
+def spin_once(executor, timeout: float | None) -> None:
+    """executor.spin_once for at most 0.1 s (so Ctrl-C is seen), then honour Ctrl-C."""
+    check_interrupt()
+    executor.spin_once(timeout_sec=0.1 if timeout is None else max(0.0, min(timeout, 0.1)))
+    check_interrupt()
+
+
 @contextlib.contextmanager
 def cli_node(verb: str, *, use_sim_time: bool = False, name: str | None = None) -> Iterator:
     """An rclpy node for one CLI call, hidden from `node list` (leading underscore).
@@ -44,9 +78,11 @@ def cli_node(verb: str, *, use_sim_time: bool = False, name: str | None = None) 
     """
     import rclpy
     from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
 
+    signal.signal(signal.SIGINT, _on_sigint)
     context = rclpy.Context()
-    rclpy.init(args=[], context=context)
+    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     node_name = name or f"_robian_{verb}_{os.getpid()}"
     overrides = [Parameter("use_sim_time", Parameter.Type.BOOL, True)] if use_sim_time else []
     try:
@@ -76,7 +112,7 @@ def spin_for(node, seconds: float) -> None:
     deadline = time.monotonic() + seconds
     try:
         while (left := deadline - time.monotonic()) > 0:
-            executor.spin_once(timeout_sec=min(left, 0.05))
+            spin_once(executor, left)
     finally:
         executor.remove_node(node)
         executor.shutdown()
@@ -107,7 +143,7 @@ def wait_for_discovery(node, spin_time: float, settle: float = 0.5, extra: float
             return
         if now - start >= spin_time + extra:
             return
-        time.sleep(POLL_S)
+        pause()
         snap = _graph_snapshot(node)
         if snap != last:
             last, last_change = snap, time.monotonic()
@@ -151,7 +187,7 @@ def wait_for_publisher_type(node, topic: str, timeout: float | None) -> str:
             return types[0]
         if time.monotonic() >= deadline:
             raise CliError(f"no publisher on topic {topic!r} within {wait:g} s")
-        time.sleep(POLL_S)
+        pause()
 
 
 # --------------------------------------------------------------------------

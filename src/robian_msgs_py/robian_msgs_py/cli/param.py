@@ -25,7 +25,7 @@ def _wait_for_node(node, name: str, timeout: float) -> None:
     while name not in full_node_names(node, include_hidden=True):
         if time.monotonic() >= deadline:
             raise CliError(f"Node not found: '{name}' (no such node within {timeout:g} s)")
-        time.sleep(graph.POLL_S)
+        graph.pause()
 
 
 def _call(node, future, timeout: float, what: str):

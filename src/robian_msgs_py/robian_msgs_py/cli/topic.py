@@ -92,7 +92,7 @@ def _info(args) -> int:
         while not graph.topic_types(node, topic):
             if time.monotonic() >= deadline:
                 raise CliError(f"Unknown topic '{topic}'")
-            time.sleep(graph.POLL_S)
+            graph.pause()
         graph.wait_for_discovery(node, args.spin_time)
         types = graph.topic_types(node, topic)
         end = "\n\n" if args.verbose else "\n"
@@ -202,7 +202,7 @@ def _echo(args) -> int:
                 left = None if args.timeout is None else args.timeout - (time.monotonic() - start)
                 if left is not None and left <= 0:
                     break
-                executor.spin_once(timeout_sec=0.1 if left is None else min(left, 0.1))
+                graph.spin_once(executor, left)
         finally:
             executor.shutdown()
     if args.once and not received:
@@ -327,7 +327,7 @@ def _hz(args) -> int:
                 if not warned:
                     print(f"WARNING: topic [{topic}] does not appear to be published yet")
                     warned = True
-                time.sleep(graph.POLL_S)
+                graph.pause()
         else:
             deadline = args.timeout
         msg_class = graph.message_class(graph.wait_for_publisher_type(node, topic, deadline))
@@ -349,7 +349,7 @@ def _hz(args) -> int:
         # A deep queue so that a descheduled CLI does not drop messages (which
         # would read as a lower rate); reliability adapted to the publishers.
         qos = QoSProfile(
-            history=QoSHistoryPolicy.KEEP_LAST, depth=1000, durability=QoSDurabilityPolicy.VOLATILE
+            history=QoSHistoryPolicy.KEEP_LAST, depth=5000, durability=QoSDurabilityPolicy.VOLATILE
         )
         qos = graph.adapt_qos_to_publishers(node, topic, qos)
         qos.durability = QoSDurabilityPolicy.VOLATILE  # latched history is not a rate
@@ -360,7 +360,7 @@ def _hz(args) -> int:
         last_count = 0
         try:
             while True:
-                executor.spin_once(timeout_sec=max(0.0, min(0.1, next_report - time.monotonic())))
+                graph.spin_once(executor, next_report - time.monotonic())
                 if time.monotonic() >= next_report:
                     next_report += 1.0
                     stats = meter.stats()
@@ -427,8 +427,7 @@ def _pub(args) -> int:
     stamp_setters: list = []
     msg = graph.set_message_fields(msg_class(), values, stamp_setters=stamp_setters)
     qos = graph.qos_from_args(args)
-    name = args.node_name or f"_robian_pub_{id(msg) % 100000}"
-    with graph.cli_node("pub", name=name) as node:
+    with graph.cli_node("pub", name=args.node_name) as node:
         topic = graph.expand_topic(node, args.topic_name)
         pub = node.create_publisher(msg_class, topic, qos)
         start = time.monotonic()
@@ -442,7 +441,7 @@ def _pub(args) -> int:
                     f"fewer than {wait_subs} matching subscription(s) on {topic!r} "
                     f"within {args.max_wait_time_secs:g} s"
                 )
-            time.sleep(graph.POLL_S)
+            graph.pause()
         print("publisher: beginning loop", flush=True)
         count = 0
         period = 1.0 / args.rate
@@ -453,7 +452,7 @@ def _pub(args) -> int:
             while times == 0 or count < times:
                 # absolute schedule: the rate does not drift with the loop's own cost
                 while (left := next_t - time.monotonic()) > 0:
-                    executor.spin_once(timeout_sec=left)
+                    graph.spin_once(executor, left)
                 now = node.get_clock().now().to_msg()
                 for setter in stamp_setters:
                     setter(now)
@@ -467,7 +466,7 @@ def _pub(args) -> int:
                 pub.wait_for_all_acked(Duration(seconds=max(2.0, args.keep_alive)))
             end = time.monotonic() + args.keep_alive
             while (left := end - time.monotonic()) > 0:
-                executor.spin_once(timeout_sec=left)
+                graph.spin_once(executor, left)
         finally:
             executor.shutdown()
     return 0
