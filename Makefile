@@ -11,7 +11,21 @@ PKGS := robian_msgs_py robian_sim robian_gse robian_control
 PYTEST_ARGS ?=
 
 .PHONY: setup build run test lint bench clean
-setup: $(STAMP)/build
+setup: $(STAMP)/build $(STAMP)/sysdeps
+
+# Offscreen rendering (robian render, the report's walk frames) needs EGL with
+# Mesa; everything else runs without it. Installed when we may (root + apt),
+# otherwise said once, never a failure.
+GL_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri
+$(STAMP)/sysdeps:
+	@mkdir -p $(STAMP)
+	@if ! ldconfig -p 2>/dev/null | grep -q libEGL_mesa; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+	      $(GL_PACKAGES) >/dev/null || echo "make setup: could not install $(GL_PACKAGES)" >&2; \
+	  else echo "make setup: no EGL/Mesa ($(GL_PACKAGES)): robian render will not work" >&2; \
+	  fi; fi
+	@touch $@
 
 $(STAMP)/venv: requirements.txt
 	@mkdir -p $(STAMP)
