@@ -129,7 +129,9 @@ class ZmpControllerNode(Node):
         out = self.core.update(
             stamp * 1e-9, js.name, np.asarray(js.position), imu_q, feet, gnames, gq, gqd, gqdd
         )
-        frame = contract.FRAME_WORLD
+        # The walking pattern's frame, located by leg odometry on the planned
+        # footholds (REP-105 odom: continuous, may drift from the true world).
+        frame = contract.FRAME_ODOM
         if out.zmp is not None:
             self.pubs[contract.ZMP.name].publish(cv.point_msg(stamp, frame, out.zmp))
         if out.zmp_filtered is not None:
