@@ -19,18 +19,20 @@ Log time (the bag time of each message), ``--time-source auto``:
   Messages that arrive before the decision (at most ``clock_wait`` s) are held back
   and stamped as above once it is made.
 
-Losses are counted in real time, never silent. A topic whose publishers all offer
-reliable KEEP_ALL (every contract stream) cannot lose a message in DDS: the publisher
-blocks instead (DESIGN section 8), so the recorder takes it on the fast path
-(EventsExecutor, no per-message info: about 15k msg/s here). A topic with any other
-publisher QoS (KEEP_LAST, best effort), checked again every ``rescan_period`` s, is
-*checked*: the recorder also takes each message's DDS publication sequence number and
-counts every jump as lost messages (a KEEP_LAST history overflow or a best-effort drop
-shows as a gap); this works per topic while it has a single publisher (with several,
-sequence numbers interleave, and the topic is reported as unchecked). Losses are logged
-when they happen, published on /diagnostics each second (status "recorder", values
-``received <topic>`` and ``lost <topic>``) and stored in metadata.yaml custom_data
-(``robian.lost``, ``robian.unchecked``).
+Losses are counted in real time, never silent (``--loss-check auto``, the default):
+every message is taken with its DDS message info, and a jump in its publisher's
+publication sequence number is counted as lost messages (a KEEP_LAST history
+overflow or a best-effort drop shows as a gap; a first number above 1 means messages
+went out before the recorder matched the publisher). This works per topic while it
+has a single publisher (with several, numbers interleave: the topic is reported as
+unchecked). A missing *tail* (messages never delivered at all before the bag closed)
+has no later number to reveal it. Known lossy publisher QoS (KEEP_LAST, best effort)
+is also warned about when seen on the graph. Losses are logged when they happen,
+published on /diagnostics each second (status "recorder", values ``received <topic>``
+and ``lost <topic>``) and stored in metadata.yaml custom_data (``robian.lost``,
+``robian.unchecked``). ``--loss-check off`` trusts the QoS (reliable KEEP_ALL cannot
+lose in DDS, the publisher blocks instead: DESIGN section 8) and takes messages on
+the EventsExecutor without info, which is faster.
 
 The bag is closed (summary, footer, metadata.yaml) on SIGINT, SIGTERM and, unless
 disabled, when /robian/run_state says "done" or "aborted"; the node then exits 0.
@@ -111,6 +113,7 @@ class TopicState:
     #: checked but with several publishers: gaps cannot be attributed
     unchecked: bool = False
     warned: bool = False
+    seen_numbered: bool = False  #: a sequence number was seen on this topic
 
 
 class Recorder:
@@ -133,8 +136,8 @@ class Recorder:
             "compression": "none",
             "time_source": "auto",
             "stop_on_run_state": True,
-            # "auto": sequence numbers checked unless every publisher is known reliable
-            # KEEP_ALL; "off": trust the QoS, take messages on the fast path only
+            # "auto": publication sequence numbers checked on every topic; "off": trust
+            # the QoS, take messages on the fast path (EventsExecutor) only
             "loss_check": "auto",
             "rescan_period": 1.0,  # [s] wall
             "flush_period": 0.25,  # [s] wall: bounds what SIGKILL loses on a slow graph
@@ -230,9 +233,16 @@ class Recorder:
             return
         qos = qos or self._adapted_qos(name)
         self.topics[name] = TopicState(name, type_name, has_leading_stamp(type_name))
-        self.subs[name] = self.node.create_subscription(
-            cls, name, lambda data, n=name: self._on_raw(n, data), qos, raw=True
-        )
+        if self.params["loss_check"] == "off":  # EventsExecutor: no message info
+
+            def callback(data, n=name):
+                self._on_raw(n, data, None)
+        else:
+
+            def callback(data, info, n=name):
+                self._on_raw(n, data, info)
+
+        self.subs[name] = self.node.create_subscription(cls, name, callback, qos, raw=True)
         self._update_checked(self.topics[name])
 
     def _rescan(self) -> None:
@@ -255,7 +265,7 @@ class Recorder:
                 self.pending_names.discard(name)
 
     def _update_checked(self, st: TopicState) -> None:
-        """Check a topic's sequence numbers iff a publisher could drop (not reliable KEEP_ALL)."""
+        """Note (and warn once about) publishers whose QoS can drop: KEEP_LAST, best effort."""
         from rclpy.qos import HistoryPolicy, ReliabilityPolicy
 
         pubs = self.node.get_publishers_info_by_topic(st.name)
@@ -284,21 +294,20 @@ class Recorder:
                 "by sequence number"
             )
             st.warned = True
-        if lossy and not st.checked:
-            st.last_seq = None
         st.checked = st.checked or bool(lossy)
         st.single_publisher = len(pubs) <= 1
 
     # -------------------------------------------------------------- messages
-    def _on_raw(self, name: str, data: bytes) -> None:
-        """Executor callback: one message; on a checked topic, drain the rest with their info."""
-        st = self.topics[name]
-        if not st.checked:
+    def _on_raw(self, name: str, data: bytes, info: dict | None) -> None:
+        """Executor callback: one message; with message info, drain the rest too.
+
+        Draining every ready message of the subscription in one callback saves a
+        wait-set round per message (the wait-set executor's main cost).
+        """
+        if info is None:  # --loss-check off: the fast path, nothing to check
             self._on_message(name, data, {})
             return
-        # The executor took this one without its info: it is the next one in sequence
-        # from its publisher, so a gap before it shows at the next numbered message.
-        self._on_message(name, data, {"publication_sequence_number": -1})
+        self._on_message(name, data, info)
         sub = self.subs[name]
         with sub.handle:
             while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
@@ -311,8 +320,8 @@ class Recorder:
         self.last_msg_wall = time.monotonic()
         st = self.topics[name]
         st.received += 1
-        if st.checked:
-            self._check_sequence(st, int(info.get("publication_sequence_number", 0) or 0))
+        if "publication_sequence_number" in info:
+            self._check_sequence(st, int(info["publication_sequence_number"] or 0))
         if name == contract.CLOCK.name:
             self.clock_ns = cdr_stamp_ns(data)
             if self.mode is None:
@@ -331,10 +340,6 @@ class Recorder:
 
     def _check_sequence(self, st: TopicState, seq: int) -> None:
         """Count a jump in the publisher's sequence numbers as lost messages."""
-        if seq == -1:  # taken without info: the successor of the last one
-            if st.last_seq is not None:
-                st.last_seq += 1
-            return
         if st.received % 200 == 1:  # a graph query: not for every message
             st.single_publisher = self.node.count_publishers(st.name) <= 1
         if not st.single_publisher or seq <= 0:
@@ -348,6 +353,15 @@ class Recorder:
                 f"{st.name}: {gap} messages lost before publication #{seq} "
                 f"({st.lost} lost on this topic so far)"
             )
+        elif st.last_seq is None and not st.seen_numbered and seq > 1:
+            # The first numbered message of the topic is not its publisher's first: the
+            # ones before went out before this subscription matched (volatile QoS).
+            st.lost += seq - 1
+            self.node.get_logger().warning(
+                f"{st.name}: the first {seq - 1} messages were published before the "
+                "recorder matched the publisher; not in the bag"
+            )
+        st.seen_numbered = True
         st.last_seq = seq  # a smaller number: a new publisher (restart), not a loss
 
     def _log_time(self, st: TopicState, data: bytes, recv: int) -> int:
@@ -374,7 +388,7 @@ class Recorder:
             data,
             self._log_time(st, data, recv),
             publish_time_ns=src or recv,
-            sequence=int(info.get("publication_sequence_number", 0) or 0),
+            sequence=max(0, int(info.get("publication_sequence_number", 0) or 0)),
         )
 
     def _add_topic(self, st: TopicState) -> None:
@@ -490,6 +504,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     """Run the recorder until SIGINT/SIGTERM or run_state done|aborted; exit status 0."""
     import rclpy
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.experimental import EventsExecutor
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
@@ -522,7 +537,13 @@ def main(argv: list[str] | None = None) -> int:
             stop_on_run_state=args.stop,
             loss_check=args.loss_check,
         )
-        executor = EventsExecutor()
+        # The EventsExecutor cannot give message info (its callbacks with info fail)
+        # and taking extra messages beside it is unsafe (it counts the messages it
+        # was told about); the checked default uses the wait-set executor.
+        if args.loss_check == "off":
+            executor = EventsExecutor()
+        else:
+            executor = SingleThreadedExecutor()
         executor.add_node(rec.node)
         while stop["sig"] is None and not rec.should_stop():
             executor.spin_once(timeout_sec=0.05)
