@@ -1,0 +1,114 @@
+"""The whole graph as separate processes with the recorder: `robian walk`, timed from its bag.
+
+Each run is `robian walk --scenario S --duration D --rate R --dt DT --clock C --out DIR` in
+a child process (the product's default graph: recorder, gait_player, sim_node and for
+Robian gse_node and zmp_controller, over Fast DDS). Figures come from the bag:
+
+- sim_node's last /diagnostics status: real_time_factor (simulated / wall time from
+  tick 0, i.e. without process start and discovery), ticks, late_ticks (realtime
+  clock: ticks that started after their deadline), step_cost_us (physics per tick);
+- zmp_controller's /diagnostics windows of 250 ticks: latency_p50/p99/max_us, from
+  the first input of a tick arriving to its command being published;
+- the bag's size per simulated second.
+
+The CPU seconds of all node processes together (RUSAGE_CHILDREN of the walk, start-up
+included) per simulated second are recorded too: unlike wall time they do not depend
+on how much of the machine other work takes.
+"""
+
+from __future__ import annotations
+
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from robian_msgs_py import contract
+
+ROBIAN = "import sys; from robian_msgs_py.cli import main; sys.exit(main())"
+
+
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def walk(
+    scenario: str,
+    rate: float,
+    dt: float,
+    duration: float,
+    out: Path,
+    clock: str = "lockstep",
+    timeout: float = 900.0,
+) -> dict:
+    """One `robian walk` run; its figures (see the module docstring)."""
+    from robian_msgs_py import convert as cv
+    from robian_msgs_py.decoded import read_decoded
+
+    cmd = [
+        sys.executable,
+        "-c",
+        ROBIAN,
+        "walk",
+        "--scenario",
+        scenario,
+        "--duration",
+        str(duration),
+        "--rate",
+        str(rate),
+        "--dt",
+        str(dt),
+        "--clock",
+        clock,
+        "--out",
+        str(out),
+    ]
+    cpu0 = _children_cpu()
+    t0 = time.perf_counter()
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+    wall = time.perf_counter() - t0
+    cpu = _children_cpu() - cpu0
+    result: dict = {
+        "status": res.returncode,
+        "wall_total_s": wall,
+        "cpu_total_s": cpu,
+        "out": str(out),
+    }
+    if not out.exists():
+        result["error"] = res.stderr[-1500:]
+        return result
+    diags = read_decoded(out, {contract.DIAGNOSTICS.name}).get(contract.DIAGNOSTICS.name, [])
+    sim: dict = {}
+    zmp: list[dict] = []
+    for d in diags:
+        vals = cv.diagnostic_values(d)
+        if "sim_node" in vals:
+            sim = vals["sim_node"]
+        if "zmp_controller" in vals:
+            zmp.append(vals["zmp_controller"])
+    sim_s = float(sim.get("sim_time_s", 0.0))
+    size = sum(f.stat().st_size for f in out.iterdir() if f.is_file())
+    result.update(
+        {
+            "rtf": float(sim.get("real_time_factor", "nan")),
+            "sim_s": sim_s,
+            "ticks": int(sim.get("ticks", 0)),
+            "late_ticks": int(sim.get("late_ticks", 0)),
+            "step_cost_us": float(sim.get("step_cost_us", "nan")),
+            "fell": sim.get("fell", ""),
+            "bag_mb": size / 2**20,
+            "bag_mb_per_sim_s": size / 2**20 / sim_s if sim_s > 0 else float("nan"),
+            "cpu_per_sim_s": cpu / sim_s if sim_s > 0 else float("nan"),
+            "zmp_windows": [
+                {k: float(w[k]) for k in ("latency_p50_us", "latency_p99_us", "latency_max_us")}
+                for w in zmp
+                if "latency_p50_us" in w
+            ],
+            "zmp_dropped_ticks": int(zmp[-1].get("dropped_ticks", 0)) if zmp else None,
+        }
+    )
+    if res.returncode != 0:
+        result["error"] = res.stderr[-1500:]
+    return result
