@@ -16,11 +16,12 @@ rotated by q1 into the slider axes and limited by the strokes.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
+from robian_control.pattern.ik import leg_ik, rot_y
 from robian_control.zmp import (
     FootWrench,
     LowPass,
@@ -30,6 +31,45 @@ from robian_control.zmp import (
     zmp_from_feet,
 )
 from robian_msgs_py import contract
+
+#: A foot carrying more than this normal force [N] is a stance foot for the odometry.
+LOAD_THRESHOLD_N = 30.0
+
+#: Leg joint suffixes, pelvis to foot (contract.LEG_JOINTS order within a side).
+LEG_SUFFIXES = tuple(n[len("left_") :] for n in contract.LEG_JOINTS[:6])
+
+
+@dataclass
+class LegStrategyGains:
+    """Balance measures that correct the leg targets (each off at 0 / False).
+
+    ankle_dcm: ZMP shift per DCM error [-] realised by the loaded ankles' servos (a DCM law,
+    never the ZMP error: DESIGN 7); servo_kp: the leg servo stiffness [N m/rad]
+    (joint_control.leg_kp); mass: robot mass [kg]; ankle_max: offset bound [rad];
+    dcm_clip: DCM error bound [m]; swing_world: hold the swing foot at its planned
+    world pose against the measured pelvis tilt (IMU); step_dcm: landing shift per DCM
+    error [-] (capture-point stepping), step_max [m], min_width: least lateral ankle
+    distance [m]; swing_ramp: fade-in after lift-off [s]; decay: fade-out after
+    touch-down [s]; com_cutoff_hz: CoM velocity low-pass [Hz]; pelvis_attitude: share of
+    the measured pelvis roll/pitch (IMU; the pattern keeps it upright) fed back to the loaded
+    legs' hip roll/pitch targets (the stance-hip torso control of SIMBICON, Yin et al. 2007),
+    bounded by attitude_max [rad].
+    """
+
+    ankle_dcm: float = 0.0
+    servo_kp: float = 1000.0
+    mass: float = 25.0
+    ankle_max: float = 0.1
+    dcm_clip: float = 0.05
+    swing_world: bool = False
+    step_dcm: float = 0.0
+    step_max: float = 0.04
+    min_width: float = 0.07
+    swing_ramp: float = 0.05
+    decay: float = 0.15
+    com_cutoff_hz: float = 15.0
+    pelvis_attitude: float = 0.0
+    attitude_max: float = 0.15
 
 
 @dataclass
@@ -45,6 +85,12 @@ class BalanceOutput:
     rppp_qd: np.ndarray
     rppp_qdd: np.ndarray
     clamped: bool
+    #: Leg target corrections {leg joint: offset [rad]} to add to the pattern's leg
+    #: command (empty unless a LegStrategy is configured).
+    leg_offsets: dict[str, float] = field(default_factory=dict)
+    #: Estimated whole-body CoM [m] and DCM [m] in the plan frame (None before the first tick).
+    com: np.ndarray | None = None
+    dcm_error: np.ndarray | None = None
 
 
 class FootKinematics:
@@ -89,6 +135,11 @@ class FootKinematics:
             for s, i in self._sites.items()
         }
 
+    def com_offset(self) -> np.ndarray:
+        """Whole-body CoM relative to the pelvis [m], world axes, of the last sole_poses call."""
+        mujoco.mj_comPos(self.model, self.data)
+        return self.data.subtree_com[self.model.body("pelvis").id].copy()
+
 
 class BalanceController:
     """The moving-mass ZMP controller of Robian II (paper section IV, DESIGN 7.1).
@@ -109,7 +160,19 @@ class BalanceController:
         cutoff_hz: float = 10.0,
         gains: MassLawGains | None = None,
         enabled: bool = True,
+        odometry: str = "planned",
+        legs: LegStrategyGains | None = None,
     ):
+        if odometry not in ("planned", "anchored"):
+            raise ValueError(f"odometry must be 'planned' or 'anchored', got {odometry!r}")
+        self.odometry = odometry
+        self.legs = legs
+        self._anchor: dict[str, np.ndarray] = {}
+        self._loaded: dict[str, bool] = {}
+        self._pelvis_prev = np.zeros(3)
+        self._com_prev: np.ndarray | None = None
+        self._com_vel = LowPass(legs.com_cutoff_hz if legs else 15.0, dt)
+        self._swing_hold: dict[str, tuple[float, np.ndarray]] = {}
         self.kin = kinematics
         self.pattern = pattern
         self.strokes = strokes
@@ -133,11 +196,14 @@ class BalanceController:
     ) -> BalanceOutput:
         """One control tick at time t [s]; see the class docstring."""
         poses = self.kin.sole_poses(joint_names, q, imu_quat_wxyz)
+        com_rel = self.kin.com_offset()
         planned = self.pattern.foot_positions(t)
         # Leg odometry: the pelvis is where the loaded feet say it is.
         weights = {s: max(0.0, float(foot_wrenches[s][2])) for s in poses}
         total = sum(weights.values())
-        if total > 1e-6:
+        if self.odometry == "anchored":
+            pelvis = self._anchored_pelvis(t, poses, planned, weights)
+        elif total > 1e-6:
             pelvis = (
                 sum(
                     weights[s] * (np.asarray(planned[s], dtype=float) - poses[s][0]) for s in poses
@@ -146,6 +212,17 @@ class BalanceController:
             )
         else:
             pelvis = np.zeros(3)
+        com = pelvis + com_rel
+        if self._com_prev is None:
+            self._com_prev = com.copy()
+        com_vel = self._com_vel((com - self._com_prev) / self.dt)
+        self._com_prev = com.copy()
+        dcm_err = self._dcm_error(t, com, com_vel)
+        leg_offsets = (
+            self._leg_offsets(t, pelvis, imu_quat_wxyz, weights, dcm_err)
+            if self.legs is not None
+            else {}
+        )
         feet = {s: FootWrench(pelvis + poses[s][0], poses[s][1], foot_wrenches[s]) for s in poses}
         zmp, _ = zmp_from_feet(feet, z=float(np.mean([f.position[2] for f in feet.values()])))
         zmp_f = self.lowpass(zmp) if zmp is not None else self.lowpass.y
@@ -190,7 +267,153 @@ class BalanceController:
             rppp_qd=rqd,
             rppp_qdd=rqdd,
             clamped=clamped,
+            leg_offsets=leg_offsets,
+            com=com,
+            dcm_error=dcm_err,
         )
+
+    # -- leg odometry anchored on the feet's own touch-down positions ---------------------------
+    def _anchored_pelvis(self, t, poses, planned, weights) -> np.ndarray:
+        """Pelvis position [m] in the plan frame from feet anchored where they touched down.
+
+        A foot's sole is anchored (fixed in the world) while it carries more than
+        LOAD_THRESHOLD_N; it is anchored at its estimated position when it becomes
+        loaded (height: the planned one, the floor is flat), so a foot that lands off
+        its planned spot does not make the estimate jump as the planned-sole anchoring
+        does. At the first tick both feet are anchored at their planned positions.
+        """
+        if not self._anchor:
+            for s in poses:
+                self._anchor[s] = np.asarray(planned[s], dtype=float).copy()
+                self._loaded[s] = True
+        est = {}
+        for s in poses:
+            loaded = weights[s] > LOAD_THRESHOLD_N
+            if loaded and not self._loaded[s]:
+                a = self._pelvis_prev + poses[s][0]
+                a[2] = float(planned[s][2])
+                self._anchor[s] = a
+            self._loaded[s] = loaded
+            est[s] = self._anchor[s] - poses[s][0]
+        w = {s: weights[s] for s in poses if self._loaded[s]}
+        tot = sum(w.values())
+        if tot > 1e-6:
+            pelvis = sum(w[s] * est[s] for s in w) / tot
+        else:
+            pelvis = self._pelvis_prev.copy()
+        self._pelvis_prev = pelvis
+        return pelvis
+
+    def _dcm_error(self, t: float, com: np.ndarray, com_vel: np.ndarray) -> np.ndarray:
+        """DCM error xi - xi_ref (x, y) [m]; xi = c + c' / omega (Englsberger et al. 2015)."""
+        ref = self.pattern.com(t)
+        h = 1e-3
+        ref_v = (self.pattern.com(t + h) - self.pattern.com(t - h)) / (2 * h)
+        omega = float(np.sqrt(9.81 / max(float(ref[2]), 0.1)))
+        xi = com[:2] + com_vel[:2] / omega
+        xi_ref = ref[:2] + ref_v[:2] / omega
+        return xi - xi_ref
+
+    def _leg_offsets(self, t, pelvis, quat, weights, dcm_err) -> dict[str, float]:
+        """Leg joint offsets [rad]: stance-ankle strategy, world-frame swing foot, step shift."""
+        g = self.legs
+        out: dict[str, float] = {}
+        plan_q = self.pattern.legs(t)
+        total = sum(weights.values())
+        swing = self.pattern.swing(t)
+        # Ankle strategy: a torque M g k e at the loaded ankles shifts the ZMP by k e
+        # towards the DCM error (the DCM law p = xi + k (xi - xi_ref) in its ankle form);
+        # the position servo gives the torque as kp * offset. Never from the ZMP error.
+        if g.ankle_dcm > 0 and total > LOAD_THRESHOLD_N:
+            e = np.clip(dcm_err, -g.dcm_clip, g.dcm_clip)
+            for s in contract.SIDES:
+                share = weights[s] / total
+                if share <= 0 or (swing is not None and swing[0] == s):
+                    continue
+                tau = g.ankle_dcm * g.mass * 9.81 * e * share
+                out[f"{s}_ankle_pitch"] = float(
+                    np.clip(tau[0] / g.servo_kp, -g.ankle_max, g.ankle_max)
+                )
+                out[f"{s}_ankle_roll"] = float(
+                    np.clip(-tau[1] / g.servo_kp, -g.ankle_max, g.ankle_max)
+                )
+        # Pelvis attitude through the stance hips: pelvis pitch = thigh pitch - hip pitch in the
+        # sagittal plane (roll likewise), so an offset k * tilt on the loaded hips turns it back.
+        if g.pelvis_attitude > 0 and total > LOAD_THRESHOLD_N:
+            w_, x_, y_, z_ = (float(v) for v in quat)
+            roll = float(np.arctan2(2 * (w_ * x_ + y_ * z_), 1 - 2 * (x_ * x_ + y_ * y_)))
+            pitch = float(np.arcsin(np.clip(2 * (w_ * y_ - z_ * x_), -1.0, 1.0)))
+            for s in contract.SIDES:
+                share = weights[s] / total
+                if share <= 0 or (swing is not None and swing[0] == s):
+                    continue
+                lim = g.attitude_max
+                out[f"{s}_hip_pitch"] = float(
+                    np.clip(g.pelvis_attitude * pitch * share, -lim, lim)
+                )
+                out[f"{s}_hip_roll"] = float(np.clip(g.pelvis_attitude * roll * share, -lim, lim))
+        # Swing foot in the world: IK from the estimated pelvis pose (IMU orientation) to the
+        # planned ankle, plus a DCM step shift; held and faded out after touch-down.
+        if g.swing_world or g.step_dcm > 0:
+            w_, x_, y_, z_ = (float(v) for v in quat)
+            rot = np.array(
+                [
+                    [
+                        1 - 2 * (y_ * y_ + z_ * z_),
+                        2 * (x_ * y_ - z_ * w_),
+                        2 * (x_ * z_ + y_ * w_),
+                    ],
+                    [
+                        2 * (x_ * y_ + z_ * w_),
+                        1 - 2 * (x_ * x_ + z_ * z_),
+                        2 * (y_ * z_ - x_ * w_),
+                    ],
+                    [
+                        2 * (x_ * z_ - y_ * w_),
+                        2 * (y_ * z_ + x_ * w_),
+                        1 - 2 * (x_ * x_ + y_ * y_),
+                    ],
+                ]
+            )
+            if not g.swing_world:
+                rot = np.eye(3)
+            if swing is not None:
+                side, t_lift, t_land = swing
+                ankle = self.pattern.ankle(t, side)
+                pitch = self.pattern.pitch(t, side)
+                if g.step_dcm > 0:
+                    shift = np.clip(g.step_dcm * dcm_err, -g.step_max, g.step_max)
+                    s_ = min(1.0, (t - t_lift) / max(1e-3, 0.5 * (t_land - t_lift)))
+                    ankle = ankle.copy()
+                    ankle[:2] += s_ * shift
+                    other_y = self.pattern.ankle(t, "left" if side == "right" else "right")[1]
+                    sign = 1.0 if ankle[1] > other_y else -1.0
+                    if sign * (ankle[1] - other_y) < g.min_width:
+                        ankle[1] = other_y + sign * g.min_width
+                qs = leg_ik(
+                    self.pattern.geometry,
+                    side,
+                    pelvis[None],
+                    rot[None],
+                    ankle[None],
+                    rot_y(np.array([pitch])),
+                )[0]
+                i0 = 0 if side == "left" else 6
+                ramp = min(1.0, (t - t_lift) / g.swing_ramp)
+                off = ramp * (qs - plan_q[i0 : i0 + 6])
+                self._swing_hold[side] = (t_land, off)
+                for k, suf in enumerate(LEG_SUFFIXES):
+                    out[f"{side}_{suf}"] = out.get(f"{side}_{suf}", 0.0) + float(off[k])
+            for side, (t_land, off) in list(self._swing_hold.items()):
+                if swing is not None and swing[0] == side:
+                    continue
+                fade = float(np.exp(-(t - t_land) / g.decay))
+                if fade < 1e-3:
+                    del self._swing_hold[side]
+                    continue
+                for k, suf in enumerate(LEG_SUFFIXES):
+                    out[f"{side}_{suf}"] = out.get(f"{side}_{suf}", 0.0) + fade * float(off[k])
+        return out
 
     @staticmethod
     def _base_yaw(quat_wxyz: np.ndarray) -> float:
@@ -213,6 +436,35 @@ class PatternReference:
     def zmp_ref(self, t: float) -> np.ndarray:
         """Reference ZMP (x, y) [m] at t [s]."""
         return np.asarray(self.pattern.zmp_ref(t), dtype=float)
+
+    @property
+    def geometry(self):
+        """The pattern's leg geometry (robian_control.pattern.geometry.LegGeometry)."""
+        return self.pattern.geometry
+
+    def com(self, t: float) -> np.ndarray:
+        """Planned whole-body CoM [m] at t [s]."""
+        return np.asarray(self.pattern.com(t), dtype=float)
+
+    def legs(self, t: float) -> np.ndarray:
+        """Planned leg joint angles (12,) [rad] at t [s], contract.LEG_JOINTS order."""
+        return self.pattern.evaluate(t)[0]
+
+    def swing(self, t: float) -> tuple[str, float, float] | None:
+        """(side, lift-off time [s], touch-down time [s]) of the step in the air at t, or None."""
+        for f in self.pattern.footsteps:
+            if f.t_lift <= t < f.t_land:
+                return f.side, f.t_lift, f.t_land
+        return None
+
+    def ankle(self, t: float, side: str) -> np.ndarray:
+        """Planned ankle position [m] of a side at t [s]."""
+        ft = self.pattern.feet[side]
+        return np.array([np.interp(t, self.pattern.t, ft.pos[:, k]) for k in range(3)])
+
+    def pitch(self, t: float, side: str) -> float:
+        """Planned foot pitch [rad] of a side at t [s]."""
+        return float(np.interp(t, self.pattern.t, self.pattern.feet[side].pitch))
 
     def foot_positions(self, t: float) -> dict[str, np.ndarray]:
         """Planned sole-site positions [m] per side at t [s]."""

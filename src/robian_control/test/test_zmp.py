@@ -104,3 +104,115 @@ def test_support_margin_of_a_sole():
     assert support_margin(np.array([0.08, 0.04]), sole) == pytest.approx(0.04)
     assert support_margin(np.array([0.15, 0.04]), sole) == pytest.approx(0.01)
     assert support_margin(np.array([0.2, 0.04]), sole) == pytest.approx(-0.04)
+
+
+# --- the balance core's estimators and leg strategies, on the real robian16 model -------------
+
+
+class _StandingPlan:
+    """A plan that stands still: the soles where the simulator's standing robot has them.
+
+    The balance core only needs these methods of a pattern (PatternReference's interface);
+    com_shift [m] moves the planned CoM so the DCM error is known.
+    """
+
+    def __init__(self, soles: dict, com: np.ndarray, com_shift=(0.0, 0.0)):
+        self.soles = soles
+        self._com = com + np.array([com_shift[0], com_shift[1], 0.0])
+
+    def zmp_ref(self, t):
+        return self._com[:2]
+
+    def foot_positions(self, t):
+        return self.soles
+
+    def com(self, t):
+        return self._com.copy()
+
+    def legs(self, t):
+        return np.zeros(12)
+
+    def swing(self, t):
+        return None
+
+
+def _standing_robot():
+    pytest.importorskip("mujoco")
+    from robian_control.balance import FootKinematics
+    from robian_sim import models
+    from robian_sim.sim_core import build_simulation
+
+    sim, _ = build_simulation("robian16")
+    sim.reset_standing()
+    d, m = sim.data, sim.model
+    soles = {s: d.site_xpos[m.site(f"{s}_foot_sole").id].copy() for s in ("left", "right")}
+    com = d.subtree_com[m.body("pelvis").id].copy()
+    return sim, FootKinematics(models.build_model("robian16")), soles, com
+
+
+def _controller(kin, plan, legs=None, odometry="anchored"):
+    from robian_control.balance import BalanceController
+
+    return BalanceController(
+        kin, plan, {}, dt=1 / 500, enabled=False, odometry=odometry, legs=legs
+    )
+
+
+def _tick(ctrl, sim):
+    from robian_msgs_py import contract
+
+    o = sim.observe()
+    n = len(contract.RPPP_JOINTS)
+    return ctrl.update(
+        o.time_ns * 1e-9,
+        o.joint_names,
+        o.q,
+        o.imu_quat_wxyz,
+        dict(o.foot_wrench),
+        contract.RPPP_JOINTS,
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
+    )
+
+
+@pytest.mark.parametrize("odometry", ["planned", "anchored"])
+def test_leg_odometry_finds_the_whole_body_com(odometry):
+    sim, kin, soles, com = _standing_robot()
+    out = _tick(_controller(kin, _StandingPlan(soles, com), odometry=odometry), sim)
+    # kinematics + IMU only, anchored on the feet: the simulator's CoM within 1 mm
+    assert np.linalg.norm(out.com - com) < 1e-3
+    assert np.linalg.norm(out.dcm_error) < 1e-3
+    assert out.leg_offsets == {}
+
+
+def test_ankle_strategy_pushes_the_com_back_towards_the_plan():
+    from robian_control.balance import LegStrategyGains
+
+    sim, kin, soles, com = _standing_robot()
+    # the plan's CoM 20 mm behind and 10 mm right of the robot's: DCM error (+20, +10) mm
+    plan = _StandingPlan(soles, com, com_shift=(-0.020, -0.010))
+    gains = LegStrategyGains(
+        ankle_dcm=1.0, servo_kp=1000.0, mass=float(sim.model.body_subtreemass[1])
+    )
+    ctrl = _controller(kin, plan, legs=gains)
+    out = _tick(ctrl, sim)
+    expect = gains.mass * 9.81 * 0.5 / gains.servo_kp  # per ankle, half the load each
+    for s in ("left", "right"):
+        assert out.leg_offsets[f"{s}_ankle_pitch"] == pytest.approx(0.020 * expect, rel=0.1)
+        assert out.leg_offsets[f"{s}_ankle_roll"] == pytest.approx(-0.010 * expect, rel=0.1)
+    # the real servos: the offsets shift the ZMP towards the error, which pushes the CoM
+    # back towards the plan
+    names = list(out.leg_offsets)
+    m = sim.model
+    q_cmd = np.array([sim.data.ctrl[m.actuator(n).id] + out.leg_offsets[n] for n in names])
+    shift = []
+    for _ in range(100):
+        sim.apply_command(names, q_cmd, np.zeros(len(names)))
+        sim.step()
+        shift.append(_tick(ctrl, sim).zmp[:2] - out.zmp[:2])
+    moved = sim.data.subtree_com[m.body("pelvis").id] - com
+    assert max(s[0] for s in shift) > 0.005 and max(s[1] for s in shift) > 0.002
+    # sagittally the CoM goes back; laterally, in double stance, the two ankles' roll
+    # torques shift the ZMP but mostly load the closed leg chain (measured: no CoM motion)
+    assert moved[0] < -0.0005
