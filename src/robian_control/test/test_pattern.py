@@ -289,3 +289,34 @@ def test_multibody_second_pass_puts_the_whole_robots_zmp_in_the_soles(pattern, m
         for s in ("left", "right")
     )
     assert worst >= 0.02
+
+
+def test_swing_forward_share_lands_the_foot_vertically():
+    from dataclasses import replace
+
+    from robian_control.pattern import PlanOptions
+    from robian_control.pattern.footsteps import WalkParams, foot_trajectories, plan_footsteps
+    from robian_control.pattern.geometry import PatternError, robian16_geometry
+    from robian_control.pattern.retarget import validate_params
+
+    geom = robian16_geometry()
+    base = replace(WalkParams(), toe_off_pitch=0.0, heel_strike_pitch=0.0)
+    t = np.arange(0.0, 7.2, 0.005)
+    for share in (1.0, 0.8):
+        p = replace(base, swing_forward_share=share)
+        steps, start = plan_footsteps(p, geom)
+        feet = foot_trajectories(t, steps, start, p, geom)
+        f = steps[2]  # an established step
+        pos = feet[f.side].pos
+        t_fwd = f.t_lift + share * (f.t_land - f.t_lift)
+        done = (t >= t_fwd) & (t <= f.t_land)
+        # from t_fwd on the ankle is over its landing spot and only descends
+        assert np.allclose(pos[done, 0], f.x1, atol=1e-9)
+        before = (t > f.t_lift) & (t < t_fwd - 0.02)
+        assert np.all(pos[before, 0] < f.x1 - 1e-6)
+        # the last 20 % of the swing: still moving forward with the default, not with 0.8
+        late = (t > f.t_lift + 0.8 * (f.t_land - f.t_lift) + 0.01) & (t < f.t_land - 0.01)
+        dx = np.ptp(pos[late, 0])
+        assert (dx > 0.01) if share == 1.0 else (dx < 1e-9)
+    with pytest.raises(PatternError, match="swing_forward_share"):
+        validate_params(replace(base, swing_forward_share=0.3), geom, PlanOptions())

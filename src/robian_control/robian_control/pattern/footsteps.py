@@ -49,7 +49,10 @@ class WalkParams:
     of the lift profile s^a (1 - s)^b; zmp_roll: heel-to-toe travel of the ZMP reference
     around the sole centre in single support (+/-); first_swing: "left"|"right"
     (the human laws of robian_sim.gait shift the weight onto the left foot and
-    swing the right one first).
+    swing the right one first); swing_forward_share: share of the swing (0.5-1] over which
+    the foot travels horizontally, so the rest is a vertical descent onto its spot (below 1
+    a foot that meets the floor a little early -- the stance leg sags under load -- does
+    not touch down while still moving forward).
     """
 
     step_time: float = 0.6
@@ -66,6 +69,7 @@ class WalkParams:
     lift_exponents: tuple[float, float] = (3.0, 5.0)
     zmp_roll: float = 0.015
     first_swing: str = "right"
+    swing_forward_share: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -219,7 +223,7 @@ def foot_trajectories(
             )
             th -= params.heel_strike_pitch * bump(tw, fs.t_land - 0.4 * t_ss, fs.t_land)
             s = np.clip((tw - fs.t_lift) / t_ss, 0.0, 1.0)
-            b = smoothstep(s)
+            b = smoothstep(s / params.swing_forward_share)
             r_p = piv + (heel - piv) * b  # pivot ahead of the ankle, foot frame
             px = fs.x0 + piv + (fs.x1 + heel - fs.x0 - piv) * b
             py = fs.y0 + (fs.y1 - fs.y0) * b

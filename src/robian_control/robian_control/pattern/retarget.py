@@ -246,6 +246,11 @@ def max_step_length(geom: LegGeometry, opts: PlanOptions) -> float:
 
 def validate_params(params: WalkParams, geom: LegGeometry, opts: PlanOptions) -> None:
     """Raise PatternError naming the limit when no ZMP-consistent plan can follow params."""
+    if not 0.5 <= params.swing_forward_share <= 1.0:
+        raise PatternError(
+            f"swing_forward_share = {params.swing_forward_share} is outside [0.5, 1]: the "
+            "foot must travel forward over at least half of its swing"
+        )
     lim = max_step_length(geom, opts)
     for name in ("step_length", "first_step_length"):
         v = getattr(params, name)
