@@ -375,8 +375,12 @@ class BalanceController:
                     ],
                 ]
             )
+            # Without swing_world the step shift is taken relative to the planned pelvis, so the
+            # foot goes where the plan puts it relative to the body, plus the shift.
+            base = pelvis
             if not g.swing_world:
                 rot = np.eye(3)
+                base = self.pattern.pelvis(t)
             if swing is not None:
                 side, t_lift, t_land = swing
                 ankle = self.pattern.ankle(t, side)
@@ -393,7 +397,7 @@ class BalanceController:
                 qs = leg_ik(
                     self.pattern.geometry,
                     side,
-                    pelvis[None],
+                    base[None],
                     rot[None],
                     ankle[None],
                     rot_y(np.array([pitch])),
@@ -445,6 +449,10 @@ class PatternReference:
     def com(self, t: float) -> np.ndarray:
         """Planned whole-body CoM [m] at t [s]."""
         return np.asarray(self.pattern.com(t), dtype=float)
+
+    def pelvis(self, t: float) -> np.ndarray:
+        """Planned pelvis position [m] at t [s]."""
+        return np.asarray(self.pattern.pelvis_position(t), dtype=float)
 
     def legs(self, t: float) -> np.ndarray:
         """Planned leg joint angles (12,) [rad] at t [s], contract.LEG_JOINTS order."""
