@@ -48,6 +48,7 @@ def machine() -> dict:
     import mujoco
 
     return {
+        "code": code_under_test(),
         "nproc": os.cpu_count(),
         "cpu_model": model,
         "python": platform.python_version(),
@@ -55,6 +56,38 @@ def machine() -> dict:
         "loadavg": list(os.getloadavg()),
         "time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
+
+
+def code_under_test() -> dict:
+    """Where the measured packages come from: their install, its commit, edited files.
+
+    The installed packages are what run (colcon copies src/ at `make build`), so the
+    figures belong to the tree as it was at the last build; uncommitted edits there are
+    listed. A snapshot tree (git archive) carries its commit in a COMMIT file.
+    """
+    import robian_sim
+
+    here = Path(robian_sim.__file__).resolve()
+    out: dict = {"robian_sim": str(here.parent)}
+    for d in here.parents:
+        if (d / "COMMIT").is_file():
+            out["commit"] = (d / "COMMIT").read_text().strip()
+            out["tree"] = str(d)
+            break
+        if (d / ".git").exists():
+            out["tree"] = str(d)
+            try:
+                git = ["git", "-C", str(d)]
+                out["commit"] = subprocess.run(
+                    [*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+                ).stdout.strip()
+                out["edited"] = subprocess.run(
+                    [*git, "status", "--short", "--", "src"], capture_output=True, text=True
+                ).stdout.split("\n")[:-1]
+            except OSError:
+                pass
+            break
+    return out
 
 
 def peak_rss_mb() -> float:

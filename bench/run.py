@@ -205,10 +205,27 @@ def _walk_figures(name: str, runs: list[dict], env: dict, base: dict, target: st
             "step_cost_us": [r.get("step_cost_us") for r in runs],
             "bag_mb_per_sim_s": [r.get("bag_mb_per_sim_s") for r in runs],
             "status": [r.get("status") for r in runs],
+            "fell": [r.get("fell") for r in runs],
+            "ticks": [r.get("ticks") for r in runs],
+            "failed_starts": sum(len(r.get("failed_starts", [])) for r in runs),
             "errors": [r["error"] for r in runs if r.get("error")],
         },
     )
     return set_ratio(fig, base, "rtf")
+
+
+def _walk_retrying(bgr, scen: str, rate: float, seconds: float, out: Path, **kw) -> dict:
+    """One walk; a run that never reached tick 1 (a start-up race of the graph) is
+    retried up to twice, and the failed starts are counted in the result."""
+    failed = []
+    for attempt in range(3):
+        d = out.with_name(f"{out.name}-try{attempt}") if attempt else out
+        r = bgr.walk(scen, rate, 0.001, seconds, d, **kw)
+        if r.get("ticks", 0) > 0 or attempt == 2:
+            r["failed_starts"] = failed
+            return r
+        failed.append((r.get("error") or "")[-300:])
+    raise AssertionError("unreachable")
 
 
 def bench_graph(size: dict, base: dict, tmp: Path) -> list[dict]:
@@ -225,8 +242,9 @@ def bench_graph(size: dict, base: dict, tmp: Path) -> list[dict]:
             probe = Probe()
             runs = []
             for i in range(size["walk_rep"]):
-                d = tmp / f"walk-{scen}-{int(rate)}-{i}"
-                r = bgr.walk(scen, rate, 0.001, size["walk_s"], d)
+                r = _walk_retrying(
+                    bgr, scen, rate, size["walk_s"], tmp / f"walk-{scen}-{rate:g}-{i}"
+                )
                 runs.append(r)
                 if r.get("bag_mb_per_sim_s") and rate == 500.0:
                     bag_rates.append(r["bag_mb_per_sim_s"])
@@ -262,7 +280,7 @@ def bench_realtime(size: dict, base: dict, tmp: Path) -> list[dict]:
     runs = []
     for i in range(size["walk_rep"]):
         runs.append(
-            bgr.walk("robian", 500.0, 0.001, size["walk_s"], tmp / f"rt-{i}", clock="realtime")
+            _walk_retrying(bgr, "robian", 500.0, size["walk_s"], tmp / f"rt-{i}", clock="realtime")
         )
     env = probe.env()
     ok = [r for r in runs if r.get("ticks")]
@@ -275,6 +293,7 @@ def bench_realtime(size: dict, base: dict, tmp: Path) -> list[dict]:
         "ticks": [r["ticks"] for r in ok],
         "rtf": [r["rtf"] for r in ok],
         "zmp_dropped_ticks": [r["zmp_dropped_ticks"] for r in ok],
+        "failed_starts": sum(len(r.get("failed_starts", [])) for r in runs),
         "errors": [r["error"] for r in runs if r.get("error")],
     }
     note = "p50: median of the 250-tick windows; p99 and max: worst window of the run"
