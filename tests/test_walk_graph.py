@@ -83,7 +83,11 @@ def test_two_lockstep_runs_give_identical_payloads(human_runs):
     for t in (contract.JOINT_STATES.name, contract.TORSO_WRENCH.name, contract.LEG_COMMAND.name):
         assert t in topics
     for t in sorted(topics):
-        assert a[t] == b[t], f"{t} differs between two lockstep runs"
+        first = next((i for i, (x, y) in enumerate(zip(a[t], b[t], strict=False)) if x != y), None)
+        assert a[t] == b[t], (
+            f"{t} differs between two lockstep runs: {len(a[t])} vs {len(b[t])} messages, "
+            f"first difference at index {first}"
+        )
 
 
 def test_robian_graph_runs_gse_and_zmp_controller(tmp_path):

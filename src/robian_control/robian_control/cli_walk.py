@@ -113,13 +113,23 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     nodes: list[tuple[str, list[str]]] = []
     rec = find_executable("robian_msgs_py", "recorder")
     nodes.append(("recorder", [str(rec), "-o", str(out), "--stop-on-run-state"]))
-    player = {"model": model, "pattern": args.pattern, "gait_source": args.gait, **common}
+    # Readers each publisher waits for at its first message (the recorder
+    # is one of them), so that tick 0 is in the bag however slow discovery is.
+    c = contract
+    player = {
+        "model": model,
+        "pattern": args.pattern,
+        "gait_source": args.gait,
+        "expected_readers": [f"{c.LEG_COMMAND.name}:2"]
+        + ([f"{c.UPPER_COMMAND.name}:2"] if model == "human25" else []),
+        **common,
+    }
     nodes.append(
         ("gait_player", [str(find_executable("robian_control", "gait_player")), *ros_args(player)])
     )
     if model == "robian16":
         subscribers += 1  # zmp_controller
-        gse = {"control_rate": rate, **common}
+        gse = {"control_rate": rate, "expected_readers": [f"{c.GSE_COMMAND.name}:2"], **common}
         nodes.append(
             ("gse_node", [str(find_executable("robian_gse", "gse_node")), *ros_args(gse)])
         )
@@ -128,6 +138,12 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
             "pattern": args.pattern,
             "gait_source": args.gait,
             "control_rate": rate,
+            "expected_readers": [
+                f"{c.RPPP_COMMAND.name}:2",
+                f"{c.ZMP.name}:1",
+                f"{c.ZMP_FILTERED.name}:1",
+                f"{c.ZMP_MASS_ACCEL.name}:1",
+            ],
             **common,
         }
         nodes.append(
@@ -137,6 +153,12 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
             )
         )
     sim_params["expected_subscribers"] = subscribers
+    two = [c.TORSO_WRENCH, c.IMU, c.FOOT_CONTACT_LEFT, c.FOOT_CONTACT_RIGHT]
+    sim_params["expected_readers"] = (
+        [f"{t.name}:{2 if model == 'robian16' else 1}" for t in two]
+        + [f"{c.CLOCK.name}:1", f"{c.ODOM.name}:1"]
+        + ([f"{c.TORSO_WRENCH_IN_WALK.name}:1"] if model == "human25" else [])
+    )
     nodes.append(
         ("sim_node", [str(find_executable("robian_sim", "sim_node")), *ros_args(sim_params)])
     )

@@ -12,10 +12,17 @@ import sys
 
 import rclpy
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from robian_control.player import PATTERNS, GaitPlayer
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.publishing import (
+    create_contract_publisher,
+    expected_readers,
+    flush,
+    publish_reliably,
+)
 
 
 class GaitPlayerNode(Node):
@@ -23,6 +30,14 @@ class GaitPlayerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("gait_player", **kwargs)
+        # Readers to wait for at the first publish per topic (["/topic:count"]): a
+        # recorder started before the graph must not miss tick 0.
+        self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY)
+        self._min_readers = expected_readers(
+            self.get_parameter_or(
+                "expected_readers", Parameter("x", Parameter.Type.STRING_ARRAY, [])
+            ).value
+        )
         self.declare_parameter("model", "robian16")
         self.declare_parameter("pattern", "retargeted")
         self.declare_parameter("gait_source", "normative")
@@ -31,10 +46,6 @@ class GaitPlayerNode(Node):
         if pattern not in PATTERNS:
             raise ValueError(f"parameter 'pattern' = {pattern!r}; allowed: {', '.join(PATTERNS)}")
         self.player = GaitPlayer(model, pattern, self.get_parameter("gait_source").value)
-        self.pubs = {
-            t.name: self.create_publisher(t.msg_class, t.name, t.qos.to_rclpy())
-            for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND)
-        }
         self.create_subscription(
             contract.JOINT_STATES.msg_class,
             contract.JOINT_STATES.name,
@@ -47,6 +58,12 @@ class GaitPlayerNode(Node):
             self._on_run_state,
             contract.RUN_STATE.qos.to_rclpy(),
         )
+        # Subscriptions first, command publishers last: sim_node starts tick 0 once
+        # it sees the command publishers, so their inputs must exist by then.
+        self.pubs = {
+            t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
+            for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND)
+        }
         self.finished = False
         self.started = False
         self.get_logger().info(
@@ -59,7 +76,9 @@ class GaitPlayerNode(Node):
             self.player.start_from(stamp * 1e-9, dict(zip(msg.name, msg.position, strict=True)))
             self.started = True
         for topic, tg in self.player.targets(stamp * 1e-9).items():
-            self.pubs[topic].publish(cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd))
+            publish_reliably(
+                self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd)
+            )
 
     def _on_run_state(self, msg) -> None:
         if msg.data in contract.RUN_STATE_FINAL:
@@ -74,6 +93,7 @@ def main(args: list[str] | None = None) -> int:
         node = GaitPlayerNode()
         while rclpy.ok() and not node.finished:
             rclpy.spin_once(node, timeout_sec=0.1)
+        flush(node.pubs.values())
     except KeyboardInterrupt:
         pass
     except (ValueError, KeyError) as exc:

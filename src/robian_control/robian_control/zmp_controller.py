@@ -14,12 +14,20 @@ import time
 
 import numpy as np
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from robian_control.balance import BalanceController, FootKinematics, PatternReference
 from robian_control.zmp import MassLawGains
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.publishing import (
+    create_contract_publisher,
+    expected_readers,
+    flush,
+    publish_reliably,
+)
 
 INPUTS = (
     contract.JOINT_STATES,
@@ -30,11 +38,28 @@ INPUTS = (
 )
 
 
+OUTPUTS = (
+    contract.ZMP,
+    contract.ZMP_FILTERED,
+    contract.ZMP_MASS_ACCEL,
+    contract.RPPP_COMMAND,
+    contract.DIAGNOSTICS,
+)
+
+
 class ZmpControllerNode(Node):
     """Answers each complete tick of inputs with the RPPP command of that tick."""
 
     def __init__(self, **kwargs):
         super().__init__("zmp_controller", **kwargs)
+        # Readers to wait for at the first publish per topic (["/topic:count"]): a
+        # recorder started before the graph must not miss tick 0.
+        self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY)
+        self._min_readers = expected_readers(
+            self.get_parameter_or(
+                "expected_readers", Parameter("x", Parameter.Type.STRING_ARRAY, [])
+            ).value
+        )
         self.declare_parameter("zmp_enabled", True)
         self.declare_parameter("cutoff_hz", 10.0)
         self.declare_parameter("k_zmp", MassLawGains.k_zmp)
@@ -72,16 +97,6 @@ class ZmpControllerNode(Node):
         self.pending: dict[int, dict[str, object]] = {}
         self.dropped = 0
         self.latency: list[float] = []
-        self.pubs = {
-            t.name: self.create_publisher(t.msg_class, t.name, t.qos.to_rclpy())
-            for t in (
-                contract.ZMP,
-                contract.ZMP_FILTERED,
-                contract.ZMP_MASS_ACCEL,
-                contract.RPPP_COMMAND,
-                contract.DIAGNOSTICS,
-            )
-        }
         for t in INPUTS:
             self.create_subscription(
                 t.msg_class, t.name, lambda m, n=t.name: self._on_input(n, m), t.qos.to_rclpy()
@@ -92,8 +107,26 @@ class ZmpControllerNode(Node):
             self._on_run_state,
             contract.RUN_STATE.qos.to_rclpy(),
         )
+        # Subscriptions first, command publishers last, and only once every input
+        # has a publisher (gse_node included): sim_node starts tick 0 when it sees
+        # /rppp/joint_command, and a tick lost by an input is a dead lockstep graph.
+        self.pubs: dict = {}
+        # steady clock: with use_sim_time a ROS-time timer would wait for a /clock
+        # that cannot start before this publisher exists
+        self._ready_timer = self.create_timer(
+            0.02, self._advertise_when_inputs_exist, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
         self.finished = False
         self.get_logger().info(f"ZMP control {'on' if self.core.enabled else 'off'}")
+
+    def _advertise_when_inputs_exist(self) -> None:
+        if any(self.count_publishers(t.name) == 0 for t in INPUTS):
+            return
+        self.pubs = {
+            t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
+            for t in OUTPUTS
+        }
+        self._ready_timer.cancel()
 
     @staticmethod
     def _pattern(gait_source: str):
@@ -133,22 +166,24 @@ class ZmpControllerNode(Node):
         # footholds (REP-105 odom: continuous, may drift from the true world).
         frame = contract.FRAME_ODOM
         if out.zmp is not None:
-            self.pubs[contract.ZMP.name].publish(cv.point_msg(stamp, frame, out.zmp))
+            publish_reliably(self.pubs[contract.ZMP.name], cv.point_msg(stamp, frame, out.zmp))
         if out.zmp_filtered is not None:
-            self.pubs[contract.ZMP_FILTERED.name].publish(
-                cv.point_msg(stamp, frame, out.zmp_filtered)
+            publish_reliably(
+                self.pubs[contract.ZMP_FILTERED.name], cv.point_msg(stamp, frame, out.zmp_filtered)
             )
-        self.pubs[contract.ZMP_MASS_ACCEL.name].publish(
-            cv.vector3_msg(stamp, frame, out.mass_accel)
+        publish_reliably(
+            self.pubs[contract.ZMP_MASS_ACCEL.name], cv.vector3_msg(stamp, frame, out.mass_accel)
         )
-        self.pubs[contract.RPPP_COMMAND.name].publish(
-            cv.joint_trajectory_msg(stamp, out.rppp_names, out.rppp_q, out.rppp_qd, out.rppp_qdd)
+        publish_reliably(
+            self.pubs[contract.RPPP_COMMAND.name],
+            cv.joint_trajectory_msg(stamp, out.rppp_names, out.rppp_q, out.rppp_qd, out.rppp_qdd),
         )
         self.latency.append(time.perf_counter() - slot["t0"])
         if len(self.latency) >= 250:
             lat = np.array(self.latency) * 1e6
             self.latency.clear()
-            self.pubs[contract.DIAGNOSTICS.name].publish(
+            publish_reliably(
+                self.pubs[contract.DIAGNOSTICS.name],
                 cv.diagnostic_msg(
                     stamp,
                     "zmp_controller",
@@ -160,7 +195,7 @@ class ZmpControllerNode(Node):
                         "dropped_ticks": self.dropped,
                         "zmp_enabled": self.core.enabled,
                     },
-                )
+                ),
             )
 
 
@@ -172,6 +207,7 @@ def main(args: list[str] | None = None) -> int:
         node = ZmpControllerNode()
         while rclpy.ok() and not node.finished:
             rclpy.spin_once(node, timeout_sec=0.1)
+        flush(node.pubs.values())
     except KeyboardInterrupt:
         pass
     except (ValueError, KeyError) as exc:

@@ -27,13 +27,20 @@ import time
 
 import numpy as np
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from robian_gse.gse import Gse, GseConfig
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.publishing import (
+    create_contract_publisher,
+    expected_readers,
+    publish_reliably,
+)
 from robian_sim.params import load_params, rppp_params
 
 NODE_NAME = "gse_node"
@@ -116,16 +123,6 @@ class GseNode(Node):
         self._last_stamp = 0
         self._rejections_reported = 0
 
-        self.pub_cmd = self.create_publisher(
-            contract.GSE_COMMAND.msg_class,
-            contract.GSE_COMMAND.name,
-            contract.GSE_COMMAND.qos.to_rclpy(),
-        )
-        self.pub_diag = self.create_publisher(
-            contract.DIAGNOSTICS.msg_class,
-            contract.DIAGNOSTICS.name,
-            contract.DIAGNOSTICS.qos.to_rclpy(),
-        )
         self.create_subscription(
             contract.TORSO_WRENCH.msg_class,
             contract.TORSO_WRENCH.name,
@@ -138,8 +135,20 @@ class GseNode(Node):
             self._on_run_state,
             contract.RUN_STATE.qos.to_rclpy(),
         )
+        # Subscriptions first, command publishers last: sim_node starts tick 0 once
+        # it sees the command publishers, so their inputs must exist by then.
+        self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY)
+        least = expected_readers(
+            self.get_parameter_or(
+                "expected_readers", Parameter("x", Parameter.Type.STRING_ARRAY, [])
+            ).value
+        )
+        self.pub_cmd = create_contract_publisher(
+            self, contract.GSE_COMMAND, least.get(contract.GSE_COMMAND.name, 0)
+        )
+        self.pub_diag = create_contract_publisher(self, contract.DIAGNOSTICS)
         # Wall-clock watchdog (real time): a lockstep simulator that stalls shows up too.
-        self.create_timer(0.25, self._watchdog)
+        self.create_timer(0.25, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"GSE ready: RPPP mass {self.params.total_mass:.4f} kg "
             f"(m1+m2 = {self.params.m12:.4f} kg), {rate:g} Hz ticks, "
@@ -158,8 +167,9 @@ class GseNode(Node):
         stamp = cv.time_to_ns(msg.header.stamp)
         out = self.gse.step(stamp, cv.wrench_array(msg))
         if out is not None:
-            self.pub_cmd.publish(
-                cv.joint_trajectory_msg(stamp, contract.RPPP_JOINTS, out.q, out.qd, out.qdd)
+            publish_reliably(
+                self.pub_cmd,
+                cv.joint_trajectory_msg(stamp, contract.RPPP_JOINTS, out.q, out.qd, out.qdd),
             )
             self._last_stamp = stamp
         lat = time.perf_counter() - t0
@@ -199,10 +209,11 @@ class GseNode(Node):
         self._latency.clear()
         if level == 0 and (c.clamps or self._rejected_total() or self.input_timeouts):
             level = 1
-        self.pub_diag.publish(
+        publish_reliably(
+            self.pub_diag,
             cv.diagnostic_msg(
                 self._last_stamp, NODE_NAME, values, level=level, message=message or "ok"
-            )
+            ),
         )
 
 

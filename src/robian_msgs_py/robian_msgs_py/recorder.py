@@ -11,7 +11,7 @@ Log time (the bag time of each message), ``--time-source auto``:
 
 - sim time once /clock runs: a message whose type starts with a ``std_msgs/Header``
   (or a ``rosgraph_msgs/Clock``) is stamped with that header stamp, read from the CDR
-  bytes without deserialising; headerless messages (String, Bool, ...), zero stamps
+  bytes without deserialising; headerless messages (String, Bool, ...)
   and stamps more than 10 s away from /clock get the latest /clock time. All messages
   of a lockstep tick therefore share the tick's stamp, whatever order DDS delivers
   them in, which is what ``robian bag play --lockstep`` groups ticks by;
@@ -375,7 +375,9 @@ class Recorder:
             # (Not a distance to the latest /clock: under load one topic's backlog is
             # taken seconds ahead of another's.)
             wall_stamp = abs(stamp - recv) < WALL_NEAR_NS < abs(clock - recv)
-            if stamp > 0 and not wall_stamp:
+            # A zero stamp is sim time 0, the first tick of a run: giving it the
+            # latest /clock instead made the bag depend on delivery order.
+            if stamp >= 0 and not wall_stamp:
                 return stamp
         return clock
 

@@ -29,6 +29,12 @@ from rclpy.parameter import Parameter
 
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.publishing import (
+    PublishTimeout,
+    create_contract_publisher,
+    expected_readers,
+    publish_reliably,
+)
 from robian_sim.sim_core import Observation, SimulationError, build_simulation
 
 #: Diagnostics are published every this many ticks.
@@ -40,6 +46,14 @@ class SimNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("sim_node", **kwargs)
+        # Readers to wait for at the first publish per topic (["/topic:count"]): a
+        # recorder started before the graph must not miss tick 0.
+        self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY)
+        self._min_readers = expected_readers(
+            self.get_parameter_or(
+                "expected_readers", Parameter("x", Parameter.Type.STRING_ARRAY, [])
+            ).value
+        )
         self.declare_parameter("model", "robian16")
         self.declare_parameter("mass", 0.0)  # [kg], 0: from the parameter file
         self.declare_parameter("height", 0.0)  # [m], 0: from the parameter file
@@ -89,7 +103,7 @@ class SimNode(Node):
 
         qos = {t.name: t.qos.to_rclpy() for t in contract.TOPICS}
         self.pub = {
-            t.name: self.create_publisher(t.msg_class, t.name, qos[t.name])
+            t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
             for t in (
                 contract.CLOCK,
                 contract.JOINT_STATES,
@@ -118,6 +132,7 @@ class SimNode(Node):
         self.step_cost_s = 0.0
         self.wall_start = 0.0
         self.late_ticks = 0  # realtime: ticks that started after their deadline
+        self.throttled = 0  # publishes retried while a reader's history was full
         self.get_logger().info(
             f"{self.kind}: {self.sim.model.nu} actuators, dt {dt} s, {rate} Hz control "
             f"({self.sim.substeps} sub-steps), {self.clock_mode}, {self.duration:.3f} s"
@@ -165,23 +180,31 @@ class SimNode(Node):
         self.get_logger().warn(f"emergency stop {'engaged' if msg.data else 'released'}")
 
     # ------------------------------------------------------------ publishing
+    def _publish(self, pub, msg) -> None:
+        self.throttled += publish_reliably(pub, msg)
+
     def _publish_tick(self, obs: Observation) -> None:
         t = obs.time_ns
         p = self.pub
-        p[contract.CLOCK.name].publish(cv.clock_msg(t))
-        p[contract.JOINT_STATES.name].publish(
-            cv.joint_state_msg(t, obs.joint_names, obs.q, obs.qd, obs.effort)
+        self._publish(p[contract.CLOCK.name], cv.clock_msg(t))
+        self._publish(
+            p[contract.JOINT_STATES.name],
+            cv.joint_state_msg(t, obs.joint_names, obs.q, obs.qd, obs.effort),
         )
-        p[contract.IMU.name].publish(
-            cv.imu_msg(t, contract.FRAME_IMU, obs.imu_quat_wxyz, obs.imu_gyro, obs.imu_accel)
+        self._publish(
+            p[contract.IMU.name],
+            cv.imu_msg(t, contract.FRAME_IMU, obs.imu_quat_wxyz, obs.imu_gyro, obs.imu_accel),
         )
-        p[contract.FOOT_CONTACT_LEFT.name].publish(
-            cv.wrench_msg(t, contract.FRAME_LEFT_FOOT, obs.foot_wrench["left"])
+        self._publish(
+            p[contract.FOOT_CONTACT_LEFT.name],
+            cv.wrench_msg(t, contract.FRAME_LEFT_FOOT, obs.foot_wrench["left"]),
         )
-        p[contract.FOOT_CONTACT_RIGHT.name].publish(
-            cv.wrench_msg(t, contract.FRAME_RIGHT_FOOT, obs.foot_wrench["right"])
+        self._publish(
+            p[contract.FOOT_CONTACT_RIGHT.name],
+            cv.wrench_msg(t, contract.FRAME_RIGHT_FOOT, obs.foot_wrench["right"]),
         )
-        p[contract.ODOM.name].publish(
+        self._publish(
+            p[contract.ODOM.name],
             cv.odometry_msg(
                 t,
                 contract.FRAME_ODOM,
@@ -190,16 +213,18 @@ class SimNode(Node):
                 obs.base_quat_wxyz,
                 obs.base_linvel,
                 obs.base_angvel,
-            )
+            ),
         )
         if self.sim.embedded is not None:
             q, qd, qdd = self._upper_laws(t * 1e-9)
-            p[contract.TORSO_WRENCH.name].publish(
-                cv.wrench_msg(t, contract.FRAME_EMBEDDING, self.sim.embedded.wrench(q, qd, qdd))
+            self._publish(
+                p[contract.TORSO_WRENCH.name],
+                cv.wrench_msg(t, contract.FRAME_EMBEDDING, self.sim.embedded.wrench(q, qd, qdd)),
             )
         if obs.in_walk_wrench is not None:
-            p[contract.TORSO_WRENCH_IN_WALK.name].publish(
-                cv.wrench_msg(t, contract.FRAME_EMBEDDING, obs.in_walk_wrench)
+            self._publish(
+                p[contract.TORSO_WRENCH_IN_WALK.name],
+                cv.wrench_msg(t, contract.FRAME_EMBEDDING, obs.in_walk_wrench),
             )
 
     def _upper_laws(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -223,34 +248,66 @@ class SimNode(Node):
             "fell_at_s": "" if self.fell_at is None else f"{self.fell_at:.4f}",
             "clock_mode": self.clock_mode,
             "late_ticks": self.late_ticks,
+            "throttled_publishes": self.throttled,
         }
         values.update({f"rejected_{k}": v for k, v in self.reject_reasons.items()})
-        self.pub[contract.DIAGNOSTICS.name].publish(
-            cv.diagnostic_msg(self.sim.time_ns, "sim_node", values, level, message, self.kind)
+        self._publish(
+            self.pub[contract.DIAGNOSTICS.name],
+            cv.diagnostic_msg(self.sim.time_ns, "sim_node", values, level, message, self.kind),
         )
 
     def set_run_state(self, state: str) -> None:
         """Publish running | done | aborted on /robian/run_state."""
-        self.pub[contract.RUN_STATE.name].publish(cv.string_msg(state))
+        self._publish(self.pub[contract.RUN_STATE.name], cv.string_msg(state))
 
     # ------------------------------------------------------------------ run
+    def _unmatched_readers(self) -> list[str]:
+        """Topics this node publishes whose discovered readers are not all matched yet.
+
+        A reliable volatile writer delivers only to readers it has matched; a
+        tick published before that is lost for them, and in lockstep a lost
+        tick is a dead graph. So every reader the graph shows must be matched.
+        """
+        out = []
+        for name, pub in self.pub.items():
+            if name == contract.ROBOT_DESCRIPTION.name:
+                continue  # latched
+            if pub.get_subscription_count() < self.count_subscribers(name):
+                out.append(name)
+        return out
+
     def wait_for_graph(self, executor) -> None:
-        """Block until the command publishers and the expected subscribers are matched."""
-        deadline = time.monotonic() + float(self.get_parameter("start_timeout").value)
+        """Block until the graph can run tick 0 without losing it.
+
+        Lockstep: a publisher on every command topic, every discovered reader of
+        every state topic matched, at least `expected_subscribers` on
+        /joint_states, and all of it still true after a short settle (nodes
+        create their subscriptions before their command publishers).
+        """
+        timeout = float(self.get_parameter("start_timeout").value)
+        deadline = time.monotonic() + timeout
         want_subs = int(self.get_parameter("expected_subscribers").value)
         js = self.pub[contract.JOINT_STATES.name]
+        settle_until = None
         while True:
-            missing = (
-                [t for t in self.command_topics if self.count_publishers(t) == 0]
-                if self.clock_mode == "lockstep"
-                else []
+            lockstep = self.clock_mode == "lockstep"
+            missing = [t for t in self.command_topics if self.count_publishers(t) == 0]
+            unmatched = self._unmatched_readers()
+            ready = js.get_subscription_count() >= want_subs and (
+                not lockstep or not (missing or unmatched)
             )
-            if not missing and js.get_subscription_count() >= want_subs:
-                return
-            if time.monotonic() > deadline:
+            now = time.monotonic()
+            if ready:
+                if settle_until is None:
+                    settle_until = now + 0.2
+                elif now >= settle_until:
+                    return
+            else:
+                settle_until = None
+            if now > deadline:
                 raise TimeoutError(
-                    f"graph not ready after {self.get_parameter('start_timeout').value} s: "
-                    f"no publisher on {missing or '-'}; /joint_states has "
+                    f"graph not ready after {timeout} s: no publisher on {missing or '-'}; "
+                    f"readers not matched on {unmatched or '-'}; /joint_states has "
                     f"{js.get_subscription_count()} of {want_subs} expected subscribers"
                 )
             executor.spin_once(timeout_sec=0.01)
@@ -258,7 +315,7 @@ class SimNode(Node):
     def run(self, executor) -> int:
         """Run the schedule; returns the process exit status (0 done, 1 aborted)."""
         self.sim.reset_standing()
-        self.pub[contract.ROBOT_DESCRIPTION.name].publish(cv.string_msg(self.xml))
+        self._publish(self.pub[contract.ROBOT_DESCRIPTION.name], cv.string_msg(self.xml))
         period = 1.0 / self.sim.control_rate
         stop_after_fall = float(self.get_parameter("stop_after_fall").value)
         try:
@@ -270,14 +327,17 @@ class SimNode(Node):
                 self._publish_tick(obs)
                 if self.sim.tick % DIAG_EVERY_TICKS == 0:
                     self._publish_diagnostics()
-                if self.sim.tick >= self.n_ticks:
-                    break
+                last = self.sim.tick >= self.n_ticks
                 if self.fell_at is not None and stop_after_fall >= 0:
                     if self.sim.time_ns * 1e-9 - self.fell_at >= stop_after_fall:
                         self.get_logger().warn(f"fell at {self.fell_at:.3f} s; run stopped")
-                        break
+                        last = True
                 if self.clock_mode == "lockstep":
+                    # The last state is answered too, so every tick of the bag has its
+                    # commands and "done" follows them (the recorder closes on it).
                     self._await_commands(executor)
+                if last:
+                    break
                 else:
                     target = self.wall_start + (self.sim.tick + 1) * period
                     executor.spin_once(timeout_sec=0.0)  # take commands even when late
@@ -297,7 +357,7 @@ class SimNode(Node):
                 if self.fell_at is None and self.sim.fallen():
                     self.fell_at = self.sim.time_ns * 1e-9
                     self.get_logger().warn(f"the robot fell at t = {self.fell_at:.3f} s")
-        except (SimulationError, TimeoutError) as exc:
+        except (SimulationError, TimeoutError, PublishTimeout) as exc:
             self.get_logger().error(str(exc))
             self._publish_diagnostics(level=2, message=str(exc))
             self.set_run_state("aborted")

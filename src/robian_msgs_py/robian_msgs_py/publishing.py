@@ -1,0 +1,116 @@
+"""Publishing on reliable KEEP_ALL streams without losing or crashing.
+
+A reliable KEEP_ALL publish() raises RCLError ("cannot publish data") once a
+slow reader (a lagging recorder) leaves the writer's history full for Fast
+DDS's max_blocking_time (100 ms). For the contract's streams that means "wait":
+the publisher is throttled to the slowest reader, which is what keeps a
+lockstep run lossless (DESIGN section 8). Only a reader that stays stuck for
+`timeout_s` is an error.
+"""
+
+from __future__ import annotations
+
+import time
+
+
+class PublishTimeout(RuntimeError):
+    """A reader kept the history full for longer than the timeout."""
+
+
+#: Publishers whose discovered readers were all matched at their first publish.
+_MATCHED: set[int] = set()
+
+
+def wait_matched(pub, timeout_s: float = 10.0) -> bool:
+    """Wait until every reader the graph shows for pub's topic is matched to pub.
+
+    A reliable volatile writer delivers only to readers it has matched, so the
+    first messages of a run (tick 0's commands) would silently miss a recorder
+    that was discovered but not yet matched. Checked once per publisher; returns
+    whether all were matched within timeout_s [s] (the publish goes ahead anyway).
+    """
+    key = id(pub)
+    if key in _MATCHED:
+        return True
+    node = getattr(pub, "_robian_node", None)
+    least = getattr(pub, "_robian_min_readers", 0)
+    deadline = time.monotonic() + timeout_s
+    ok = False
+    while time.monotonic() < deadline:
+        discovered = node.count_subscribers(pub.topic_name) if node else 0
+        if pub.get_subscription_count() >= max(discovered, least):
+            ok = True
+            break
+        time.sleep(0.002)
+    _MATCHED.add(key)
+    return ok
+
+
+def create_contract_publisher(node, topic, min_readers: int = 0):
+    """node.create_publisher for a contract Topic, with its QoS, ready for publish_reliably.
+
+    The publisher remembers its node so that wait_matched can ask the graph for
+    the readers that exist; min_readers: readers to wait for at the first
+    publish even if discovery has not shown them yet (a recorder started
+    before the graph, say; see expected_readers).
+    """
+    pub = node.create_publisher(topic.msg_class, topic.name, topic.qos.to_rclpy())
+    pub._robian_node = node
+    pub._robian_min_readers = int(min_readers)
+    return pub
+
+
+def expected_readers(values) -> dict[str, int]:
+    """Parse an `expected_readers` parameter: ["topic:count", ...] -> {topic: count}.
+
+    Raises ValueError naming the bad entry.
+    """
+    out: dict[str, int] = {}
+    for v in values or []:
+        topic, sep, count = str(v).rpartition(":")
+        if not sep or not topic.startswith("/") or not count.isdigit():
+            raise ValueError(f"expected_readers entry {v!r} is not '/topic:count'")
+        out[topic] = int(count)
+    return out
+
+
+def publish_reliably(pub, msg, timeout_s: float = 30.0) -> int:
+    """Publish msg on pub, retrying while the history is full; returns the retries.
+
+    timeout_s: how long [s] a full history is tolerated before PublishTimeout.
+    """
+    from rclpy._rclpy_pybind11 import RCLError
+
+    wait_matched(pub)
+    retries = 0
+    deadline = None
+    while True:
+        try:
+            pub.publish(msg)
+            return retries
+        except RCLError as exc:
+            now = time.monotonic()
+            if deadline is None:
+                deadline = now + timeout_s
+            elif now > deadline:
+                raise PublishTimeout(
+                    f"{pub.topic_name}: a subscriber kept the reliable history full for "
+                    f"more than {timeout_s} s ({exc})"
+                ) from None
+            retries += 1
+
+
+def flush(publishers, timeout_s: float = 3.0) -> None:
+    """Wait until every matched reader acknowledged what was published (reliable QoS).
+
+    A node that exits on run_state "done" right after its last publish would
+    otherwise take the last tick's messages with it before a slower reader (the
+    recorder) has them. timeout_s [s] bounds the wait for each publisher.
+    """
+    from rclpy.duration import Duration
+
+    for pub in publishers:
+        try:
+            pub.wait_for_all_acked(Duration(seconds=timeout_s))
+        except Exception:  # noqa: BLE001 - shutting down: best effort, never a crash
+            pass
