@@ -1,4 +1,4 @@
-"""`robian bag`: record, info, play and reindex rosbag2 MCAP bags (as `ros2 bag`).
+"""`robian bag`: record, info, play, reindex and report rosbag2 MCAP bags (as `ros2 bag`).
 
 robian bag record [-a | TOPIC ...] [-o DIR] [--compression {none,zstd,lz4}]
 robian bag info BAG
@@ -6,6 +6,7 @@ robian bag play BAG [--rate R] [--loop] [--topics T ...] [--clock [HZ]]
                     [--start-offset S] [--remap A:=B ...]
                     [--lockstep --wait-for TOPIC ... [--timeout S]]
 robian bag reindex BAG
+robian bag report BAG [--out DIR]   (robian_control.cli_report)
 """
 
 from __future__ import annotations
@@ -136,8 +137,14 @@ def cmd_play(args) -> int:
 
 def main(argv: list[str], prog: str) -> int:
     """Entry point of `robian bag`."""
-    p = parser(prog, "record, inspect, replay and repair rosbag2 MCAP bags")
-    sub = p.add_subparsers(dest="cmd", metavar="{record,info,play,reindex}")
+    if argv and argv[0] == "report":
+        # The report needs the whole stack (models, analyses, matplotlib); it
+        # lives in robian_control and keeps its own options.
+        from robian_control.cli_report import main as report_main
+
+        return report_main(argv[1:], f"{prog} report")
+    p = parser(prog, "record, inspect, replay, repair and report rosbag2 MCAP bags")
+    sub = p.add_subparsers(dest="cmd", metavar="{record,info,play,reindex,report}")
     r = sub.add_parser("record", help="record topics to a bag")
     r.add_argument("topics", nargs="*", help="topics (default: every contract topic)")
     r.add_argument("-a", "--all", action="store_true", help="every topic on the graph")
