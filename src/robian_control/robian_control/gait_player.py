@@ -12,14 +12,13 @@ import sys
 
 import rclpy
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from robian_control.player import PATTERNS, GaitPlayer
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py.publishing import (
     create_contract_publisher,
-    expected_readers,
+    declare_expected_readers,
     flush,
     publish_reliably,
 )
@@ -30,14 +29,7 @@ class GaitPlayerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("gait_player", **kwargs)
-        # Readers to wait for at the first publish per topic (["/topic:count"]): a
-        # recorder started before the graph must not miss tick 0.
-        self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY)
-        self._min_readers = expected_readers(
-            self.get_parameter_or(
-                "expected_readers", Parameter("x", Parameter.Type.STRING_ARRAY, [])
-            ).value
-        )
+        self._min_readers = declare_expected_readers(self)
         self.declare_parameter("model", "robian16")
         self.declare_parameter("pattern", "retargeted")
         self.declare_parameter("gait_source", "normative")

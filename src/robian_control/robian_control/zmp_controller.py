@@ -16,7 +16,6 @@ import numpy as np
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from robian_control.balance import BalanceController, FootKinematics, PatternReference
 from robian_control.zmp import MassLawGains
@@ -24,7 +23,7 @@ from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py.publishing import (
     create_contract_publisher,
-    expected_readers,
+    declare_expected_readers,
     flush,
     publish_reliably,
 )
@@ -52,14 +51,7 @@ class ZmpControllerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("zmp_controller", **kwargs)
-        # Readers to wait for at the first publish per topic (["/topic:count"]): a
-        # recorder started before the graph must not miss tick 0.
-        self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY)
-        self._min_readers = expected_readers(
-            self.get_parameter_or(
-                "expected_readers", Parameter("x", Parameter.Type.STRING_ARRAY, [])
-            ).value
-        )
+        self._min_readers = declare_expected_readers(self)
         self.declare_parameter("zmp_enabled", True)
         self.declare_parameter("cutoff_hz", 10.0)
         self.declare_parameter("k_zmp", MassLawGains.k_zmp)

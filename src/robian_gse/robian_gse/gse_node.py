@@ -31,14 +31,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from robian_gse.gse import Gse, GseConfig
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py.publishing import (
     create_contract_publisher,
-    expected_readers,
+    declare_expected_readers,
     publish_reliably,
 )
 from robian_sim.params import load_params, rppp_params
@@ -137,12 +136,7 @@ class GseNode(Node):
         )
         # Subscriptions first, command publishers last: sim_node starts tick 0 once
         # it sees the command publishers, so their inputs must exist by then.
-        self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY)
-        least = expected_readers(
-            self.get_parameter_or(
-                "expected_readers", Parameter("x", Parameter.Type.STRING_ARRAY, [])
-            ).value
-        )
+        least = declare_expected_readers(self)
         self.pub_cmd = create_contract_publisher(
             self, contract.GSE_COMMAND, least.get(contract.GSE_COMMAND.name, 0)
         )

@@ -60,6 +60,21 @@ def create_contract_publisher(node, topic, min_readers: int = 0):
     return pub
 
 
+def declare_expected_readers(node) -> dict[str, int]:
+    """Declare the node's `expected_readers` parameter (["/topic:count"]) and parse it.
+
+    Readers each publisher waits for at its first publish, so that a recorder
+    started before the graph does not miss tick 0 (robian walk sets them).
+    """
+    from rclpy.parameter import Parameter
+
+    node.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY)
+    value = node.get_parameter_or(
+        "expected_readers", Parameter("expected_readers", Parameter.Type.STRING_ARRAY, [])
+    ).value
+    return expected_readers(value)
+
+
 def expected_readers(values) -> dict[str, int]:
     """Parse an `expected_readers` parameter: ["topic:count", ...] -> {topic: count}.
 

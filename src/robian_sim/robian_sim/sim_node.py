@@ -32,7 +32,7 @@ from robian_msgs_py import convert as cv
 from robian_msgs_py.publishing import (
     PublishTimeout,
     create_contract_publisher,
-    expected_readers,
+    declare_expected_readers,
     publish_reliably,
 )
 from robian_sim.sim_core import Observation, SimulationError, build_simulation
@@ -46,14 +46,7 @@ class SimNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("sim_node", **kwargs)
-        # Readers to wait for at the first publish per topic (["/topic:count"]): a
-        # recorder started before the graph must not miss tick 0.
-        self.declare_parameter("expected_readers", Parameter.Type.STRING_ARRAY)
-        self._min_readers = expected_readers(
-            self.get_parameter_or(
-                "expected_readers", Parameter("x", Parameter.Type.STRING_ARRAY, [])
-            ).value
-        )
+        self._min_readers = declare_expected_readers(self)
         self.declare_parameter("model", "robian16")
         self.declare_parameter("mass", 0.0)  # [kg], 0: from the parameter file
         self.declare_parameter("height", 0.0)  # [m], 0: from the parameter file
