@@ -36,7 +36,7 @@ def publish(pub, msg) -> int:
             retries += 1
 
 
-def flood(n: int, lossy: bool, period_ns: int, done: bool) -> None:
+def flood(n: int, lossy: bool, period_ns: int, done: bool, wrench_readers: int = 1) -> None:
     from geometry_msgs.msg import WrenchStamped
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
@@ -54,7 +54,12 @@ def flood(n: int, lossy: bool, period_ns: int, done: bool) -> None:
     pw = node.create_publisher(WrenchStamped, c.TORSO_WRENCH.name, q)
     pc = node.create_publisher(Clock, c.CLOCK.name, c.CLOCK.qos.to_rclpy())
     pr = node.create_publisher(String, c.RUN_STATE.name, c.RUN_STATE.qos.to_rclpy())
-    while min(p.get_subscription_count() for p in (pw, pc, pr)) < 1:
+    # every reader of the wrench (a recorder, an echo node) must be matched first:
+    # a volatile sample sent before is lost to it
+    while (
+        min(p.get_subscription_count() for p in (pc, pr)) < 1
+        or pw.get_subscription_count() < wrench_readers
+    ):
         rclpy.spin_once(node, timeout_sec=0.01)
     publish(pr, String(data="running"))
     m, ck = WrenchStamped(), Clock()
@@ -144,6 +149,7 @@ if __name__ == "__main__":
             "lossy" in rest,
             int(next((r for r in rest[1:] if r.isdigit()), 2_000_000)),
             "nodone" not in rest,
+            int(next((r[5:] for r in rest if r.startswith("subs=")), 1)),
         )
     elif role == "listen":
         listen(rest[0], int(rest[1]), float(rest[2]) if len(rest) > 2 else 30.0)

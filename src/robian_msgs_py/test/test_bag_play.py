@@ -115,8 +115,10 @@ def test_lockstep_replay_same_bytes_as_live(tmp_path):
         stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     echo = subprocess.Popen([PY, PROCS, "echo", str(n), "1"], stdout=subprocess.PIPE, text=True)
-    # the flood waits for a subscriber on each of its topics: the recorder (and echo)
-    fl = subprocess.run([PY, PROCS, "flood", str(n)], capture_output=True, text=True, timeout=120)
+    # the flood waits for both wrench readers (recorder and echo) to be matched
+    fl = subprocess.run(
+        [PY, PROCS, "flood", str(n), "subs=2"], capture_output=True, text=True, timeout=120
+    )
     assert fl.returncode == 0, fl.stderr
     assert json.loads(echo.communicate(timeout=60)[0])["echoed"] == n
     _, err = rec.communicate(timeout=60)
