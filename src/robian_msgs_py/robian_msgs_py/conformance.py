@@ -28,7 +28,6 @@ from __future__ import annotations
 import os
 import shlex
 import signal
-import subprocess
 import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -39,6 +38,7 @@ import numpy as np
 
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.launch import LaunchError, NodeProcess
 
 #: Standard gravity [m/s^2] (the models' gravity, robian_sim.models.builder).
 GRAVITY = 9.81
@@ -294,62 +294,34 @@ class _Stream:
 # --------------------------------------------------------------------------
 # The robot process
 # --------------------------------------------------------------------------
-class RobotProcess:
-    """The robot command in its own process group, output in a log file.
+class RobotProcess(NodeProcess):
+    """The robot command in its own process group, output in a temporary log file.
 
     command: a shell-like command line (split with shlex) or an argv list.
     """
 
     def __init__(self, command: str | Sequence[str], env: Mapping[str, str] | None = None):
-        self.argv = shlex.split(command) if isinstance(command, str) else list(command)
-        if not self.argv:
+        argv = shlex.split(command) if isinstance(command, str) else list(command)
+        if not argv:
             raise ValueError("the robot command is empty")
-        self._log = tempfile.NamedTemporaryFile(  # noqa: SIM115 - lives with the process
-            prefix="robian-robot-", suffix=".log", delete=False
-        )
-        self.log_path = Path(self._log.name)
+        fd, log = tempfile.mkstemp(prefix="robian-robot-", suffix=".log")
+        os.close(fd)
         try:
-            self.proc = subprocess.Popen(
-                self.argv,
-                stdout=self._log,
-                stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL,
-                env=dict(os.environ if env is None else env),
-                start_new_session=True,  # its own group: wrappers and children stop too
-            )
-        except OSError as exc:
-            self._log.close()
-            raise ValueError(f"cannot start the robot command {self.argv[0]!r}: {exc}") from None
+            super().__init__(f"the robot command {argv[0]!r}", argv, Path(log), env)
+        except LaunchError as exc:
+            raise ValueError(str(exc)) from None
 
     def poll(self) -> int | None:
         """Exit status, or None while running."""
-        return self.proc.poll()
+        return self.returncode
 
-    def stop(self, grace_s: float = 5.0) -> int:
+    def stop(self, grace_s: float = 5.0, signals=(signal.SIGINT, signal.SIGKILL)) -> int:
         """SIGINT to the process group, SIGKILL after grace_s [s]; the exit status."""
-        for sig in (signal.SIGINT, signal.SIGKILL):
-            if self.proc.poll() is not None:
-                break
-            try:
-                os.killpg(self.proc.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.proc.wait(timeout=grace_s)
-                break
-            except subprocess.TimeoutExpired:
-                continue
-        status = self.proc.wait()
-        self._log.close()
-        return status
+        return super().stop(grace_s, signals)
 
     def tail(self, lines: int = 5) -> str:
         """The last lines of the robot's output."""
-        try:
-            text = self.log_path.read_text(errors="replace").splitlines()
-        except OSError:
-            return ""
-        return "\n".join(text[-lines:])
+        return super().tail(lines)
 
 
 class RobotExited(RuntimeError):

@@ -21,25 +21,45 @@ class LaunchError(RuntimeError):
     """A node could not be found or started."""
 
 
-def find_executable(package: str, executable: str) -> Path:
-    """Path of an installed executable, resolved as `ros2 run` does.
+def executable_paths(package: str) -> list[str]:
+    """All executable files under <prefix>/lib/<package> (sorted, dot-folders skipped).
 
-    Raises LaunchError naming the package or executable that is missing.
+    The prefix comes from the ament index, as ros2run resolves it. Raises
+    LaunchError "Package '<package>' not found" when the index does not know it.
     """
     from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
     try:
-        prefix = Path(get_package_prefix(package))
-    except PackageNotFoundError:
+        prefix = get_package_prefix(package)
+    except (PackageNotFoundError, ValueError):
         raise LaunchError(f"Package '{package}' not found") from None
-    path = prefix / "lib" / package / executable
-    if not (path.is_file() and os.access(path, os.X_OK)):
-        available = sorted(p.name for p in (prefix / "lib" / package).glob("*"))
+    base = os.path.join(prefix, "lib", package)
+    found = []
+    for dirpath, dirnames, filenames in os.walk(base):
+        dirnames[:] = sorted(d for d in dirnames if not d.startswith("."))
+        for filename in sorted(filenames):
+            path = os.path.join(dirpath, filename)
+            if os.access(path, os.X_OK):
+                found.append(path)
+    return found
+
+
+def find_executable(package: str, executable: str) -> Path:
+    """The one executable of package named executable, resolved as `ros2 run` does.
+
+    Raises LaunchError naming the package or executable that is missing, or the
+    several that match.
+    """
+    paths = executable_paths(package)
+    matches = [p for p in paths if os.path.basename(p) == executable]
+    if not matches:
+        names = ", ".join(sorted({os.path.basename(p) for p in paths})) or "none"
         raise LaunchError(
-            f"No executable '{executable}' found in package '{package}' "
-            f"(available: {', '.join(available) or 'none'})"
+            f"No executable found: {executable!r} in package '{package}' (executables: {names})"
         )
-    return path
+    if len(matches) > 1:
+        raise LaunchError(f"Multiple executables found: {', '.join(matches)}")
+    return Path(matches[0])
 
 
 def ros_args(params: Mapping[str, object] | None = None, remaps: Sequence[str] = ()) -> list[str]:
@@ -102,19 +122,27 @@ class NodeProcess:
         except subprocess.TimeoutExpired:
             return None
 
-    def stop(self, grace_s: float = 5.0) -> int:
-        """SIGINT, then SIGTERM, then SIGKILL, each after grace_s [s]; the exit status."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+    def stop(
+        self,
+        grace_s: float = 5.0,
+        signals: Sequence[int] = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL),
+    ) -> int:
+        """Each of signals in turn to the process group, grace_s [s] apart; the exit status.
+
+        The group, not the process: wrapper scripts and their children stop too.
+        """
+        for sig in signals:
             if self.proc.poll() is not None:
                 break
             try:
-                self.proc.send_signal(sig)
+                os.killpg(self.proc.pid, sig)
             except ProcessLookupError:
                 break
             if self.wait(grace_s) is not None:
                 break
+        status = self.proc.wait()
         self._log.close()
-        return self.proc.wait()
+        return status
 
     def tail(self, lines: int = 15) -> str:
         """The last lines of the node's log (for error messages)."""

@@ -14,43 +14,7 @@ import os
 import shlex
 
 from robian_msgs_py.cli.common import CliError, parser
-
-
-def executable_paths(package: str) -> list[str]:
-    """All executable files under <prefix>/lib/<package> (sorted, dot-folders skipped).
-
-    Raises CliError "Package '<package>' not found" when the ament index does
-    not know the package.
-    """
-    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
-
-    try:
-        prefix = get_package_prefix(package)
-    except (PackageNotFoundError, ValueError):
-        raise CliError(f"Package '{package}' not found") from None
-    base = os.path.join(prefix, "lib", package)
-    found = []
-    for dirpath, dirnames, filenames in os.walk(base):
-        dirnames[:] = sorted(d for d in dirnames if not d.startswith("."))
-        for filename in sorted(filenames):
-            path = os.path.join(dirpath, filename)
-            if os.access(path, os.X_OK):
-                found.append(path)
-    return found
-
-
-def executable_path(package: str, executable: str) -> str:
-    """The one executable of package named executable; CliError if none or several."""
-    paths = executable_paths(package)
-    matches = [p for p in paths if os.path.basename(p) == executable]
-    if not matches:
-        names = ", ".join(sorted({os.path.basename(p) for p in paths})) or "none"
-        raise CliError(
-            f"No executable found: {executable!r} in package '{package}' (executables: {names})"
-        )
-    if len(matches) > 1:
-        raise CliError(f"Multiple executables found: {', '.join(matches)}")
-    return matches[0]
+from robian_msgs_py.launch import LaunchError, find_executable
 
 
 def main(argv: list[str], prog: str) -> int:
@@ -69,7 +33,10 @@ def main(argv: list[str], prog: str) -> int:
         help="arguments to pass to the executable (--ros-args ...)",
     )
     args = p.parse_args(argv)
-    path = executable_path(args.package_name, args.executable_name)
+    try:
+        path = str(find_executable(args.package_name, args.executable_name))
+    except LaunchError as exc:
+        raise CliError(str(exc)) from None
     cmd = [path, *args.argv]
     if args.prefix:
         cmd = shlex.split(args.prefix) + cmd
