@@ -10,16 +10,15 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
 from rclpy.node import Node
 
 from robian_control.player import PATTERNS, GaitPlayer
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
-    flush,
     publish_reliably,
 )
 
@@ -79,24 +78,7 @@ class GaitPlayerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Start gait_player; spin until the run is done or Ctrl-C."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = GaitPlayerNode()
-        while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        flush(node.pubs.values())
-    except KeyboardInterrupt:
-        pass
-    except (ValueError, KeyError) as exc:
-        print(f"gait_player: error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run_until_finished(GaitPlayerNode, "gait_player", lambda node: node.pubs.values(), args)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,6 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
@@ -21,10 +20,10 @@ from robian_control.balance import BalanceController, FootKinematics, PatternRef
 from robian_control.zmp import MassLawGains
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
-    flush,
     publish_reliably,
 )
 
@@ -193,24 +192,9 @@ class ZmpControllerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Start zmp_controller; spin until the run is done or Ctrl-C."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ZmpControllerNode()
-        while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        flush(node.pubs.values())
-    except KeyboardInterrupt:
-        pass
-    except (ValueError, KeyError) as exc:
-        print(f"zmp_controller: error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run_until_finished(
+        ZmpControllerNode, "zmp_controller", lambda node: node.pubs.values(), args
+    )
 
 
 if __name__ == "__main__":

@@ -26,15 +26,14 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from robian_gse.gse import Gse, GseConfig
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
@@ -211,35 +210,25 @@ class GseNode(Node):
         )
 
 
+def _executor():
+    try:
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    except ImportError:  # older rclpy: the standard executor works, only slower
+        return SingleThreadedExecutor()
+
+
 def main(args: list[str] | None = None) -> int:
     """Start gse_node; spin until the run is done (or Ctrl-C)."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = GseNode()
-        try:
-            from rclpy.experimental import EventsExecutor
-
-            executor = EventsExecutor()
-        except ImportError:  # older rclpy: the standard executor works, only slower
-            executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.finished:
-            executor.spin_once(timeout_sec=0.1)
-        # Let the last commands and diagnostics reach their subscribers before leaving.
-        node.pub_cmd.wait_for_all_acked(Duration(seconds=2.0))
-        node.pub_diag.wait_for_all_acked(Duration(seconds=2.0))
-    except KeyboardInterrupt:
-        pass
-    except (ValueError, KeyError) as exc:
-        print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    return run_until_finished(
+        GseNode,
+        NODE_NAME,
+        lambda node: (node.pub_cmd, node.pub_diag),
+        args,
+        make_executor=_executor,
+        flush_timeout_s=2.0,
+    )
 
 
 if __name__ == "__main__":
