@@ -3,6 +3,8 @@
 coupling: least-squares k1, k2 of Mx = k1 Fz and Mz = k2 Fx (paper axes, eq. 1)
 with intercepts, R^2 and residual RMS, for the whole run and per stage, and the
 paper's figure 3 (the six wrench components over time) with the two fits.
+equivalence: robian_gse.equivalence_cli (the paper's figures 6, 7 and 8 and the
+issue #7 verdict).
 """
 
 from __future__ import annotations
@@ -122,9 +124,9 @@ def _coupling(argv: list[str], prog: str) -> int:
 
 
 def _equivalence(argv: list[str], prog: str) -> int:
-    from robian_gse import equivalence
+    from robian_gse import equivalence_cli
 
-    return equivalence.cli(argv, prog)
+    return equivalence_cli.main(argv, prog)
 
 
 def main(argv: list[str], prog: str = "robian analyze") -> int:

@@ -162,3 +162,130 @@ def periodicity(
             f"in [{t[0]}, {t[-1]}] s"
         )
     return np.abs(q[sel + lag] - q[sel]).max(axis=0)
+
+
+#: Bounds of the issue #7 criteria.
+INPUT_NRMS_BOUND = 0.02  # four GSE inputs: normalised RMS error below 2 %
+COUPLED_MARGIN = 0.05  # coupled: nRMS <= sqrt(1 - R^2) + 0.05
+PERIODICITY_SHARE = 0.02  # max |q(t + T) - q(t)| below 2 % of the stroke
+
+
+def coupled_bounds(wrench_ref: np.ndarray) -> dict[str, dict[str, float]]:
+    """The coupled components' bounds sqrt(1 - R^2) + COUPLED_MARGIN from the run's own fits.
+
+    wrench_ref: (N, 6) REP-103 [N, N m]. ROS Mx is the paper's Mx (fit Mx = k1 Fz), ROS
+    My is the paper's -Mz (fit Mz = k2 Fx); robian_gse.coupling. Returns, per ROS
+    component, {"r2", "k", "bound", "fit"}.
+    """
+    from robian_gse.coupling import coupling
+
+    fits = coupling(np.asarray(wrench_ref, dtype=float))
+    out = {}
+    for comp, fit, name in (("Mx", fits.k1_fit, "k1"), ("My", fits.k2_fit, "k2")):
+        r2 = min(max(fit.r2, 0.0), 1.0)
+        out[comp] = {
+            "r2": fit.r2,
+            "k": fit.k,
+            "bound": float(np.sqrt(1.0 - r2) + COUPLED_MARGIN),
+            "fit": name,
+        }
+    return out
+
+
+def verdict(
+    report: dict[str, Any],
+    t: np.ndarray,
+    wrench_ref: np.ndarray,
+    q: np.ndarray,
+    strokes: np.ndarray,
+    cycles: tuple[float, float] | None,
+    period: float = GAIT_PERIOD_S,
+) -> dict[str, Any]:
+    """The issue #7 criteria on one run; each passed True/False, or None if not evaluable.
+
+    report: from equivalence_report; t (N,) [s], wrench_ref (N, 6), q (N, 4) [rad, m]
+    as given to it; strokes: (4,) +/- limits in RPPP_JOINTS order [rad, m, m, m] (only
+    the three prismatic ones are judged); cycles: (t0, t1) [s] of the established
+    cycles (None: not known); period: gait period [s].
+
+    Criteria: (1) the four GSE inputs' whole-run nRMS < 2 %; (2) each coupled
+    component's nRMS <= sqrt(1 - R^2) + 0.05 with R^2 the same run's coupling fit;
+    (3) the prismatic motions strictly inside their strokes (a joint on its stop is
+    clamped); (4) max |q(t + T) - q(t)| < 2 % of the stroke over the established
+    cycles (the pairs available if the run ended early; None if it ended before one).
+    "passed" is True only if every criterion passed, False if one failed, else None.
+    """
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float)
+    strokes = np.asarray(strokes, dtype=float)
+    ok = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(np.asarray(wrench_ref)), axis=1)
+    crit: list[dict[str, Any]] = []
+    whole = report["whole"]
+    worst = max(GSE_INPUT_COMPONENTS, key=lambda c: whole[c]["nrms"])
+    crit.append(
+        {
+            "name": "inputs",
+            "text": "the four GSE inputs (ROS Fx Fy Fz Mz = paper Fx Fz Fy My): nRMS < 2 %",
+            "value": {c: whole[c]["nrms"] for c in GSE_INPUT_COMPONENTS},
+            "worst": worst,
+            "bound": INPUT_NRMS_BOUND,
+            "passed": bool(all(whole[c]["nrms"] < INPUT_NRMS_BOUND for c in GSE_INPUT_COMPONENTS)),
+        }
+    )
+    for comp, b in coupled_bounds(np.asarray(wrench_ref)[ok]).items():
+        crit.append(
+            {
+                "name": f"coupled_{comp}",
+                "text": (
+                    f"coupled ROS {comp} (paper {PAPER_NAMES[comp]}): "
+                    f"nRMS <= sqrt(1 - R^2) + {COUPLED_MARGIN:g}, R^2 of the {b['fit']} fit"
+                ),
+                "value": whole[comp]["nrms"],
+                "bound": b["bound"],
+                "r2": b["r2"],
+                "passed": bool(whole[comp]["nrms"] <= b["bound"]),
+            }
+        )
+    peak = np.abs(q[ok]).max(axis=0)
+    crit.append(
+        {
+            "name": "strokes",
+            "text": "prismatic motions strictly inside their strokes",
+            "value": peak[1:].tolist(),
+            "bound": strokes[1:].tolist(),
+            "passed": bool(np.all(peak[1:] < strokes[1:])),
+        }
+    )
+    per: dict[str, Any] = {
+        "name": "periodicity",
+        "text": (
+            f"periodic in the established cycles: max |q(t + {period:g} s) - q(t)| "
+            f"< {PERIODICITY_SHARE:.0%} of the stroke"
+        ),
+        "value": None,
+        "bound": PERIODICITY_SHARE,
+        "passed": None,
+    }
+    if cycles is None:
+        per["note"] = "the established cycles are not known (no schedule)"
+    else:
+        c0, c1 = cycles
+        tv = t[ok]
+        sel = tv < c1 + 0.5 * float(np.median(np.diff(tv)))
+        try:
+            d = periodicity(tv[sel], q[ok][sel], t_from=c0, period=period)
+        except ValueError:
+            per["note"] = (
+                f"the run ends at {tv[-1]:.3f} s, before one period of the cycles "
+                f"({c0:g} to {c1:g} s) could be compared"
+            )
+        else:
+            share = d[1:] / strokes[1:]
+            per["value"] = share.tolist()
+            per["passed"] = bool(np.all(share < PERIODICITY_SHARE))
+            if tv[-1] < c1 - 1e-9:
+                per["note"] = f"partial: the run ends at {tv[-1]:.3f} s, cycles end at {c1:g} s"
+    crit.append(per)
+    states = [c["passed"] for c in crit]
+    passed = False if False in states else (None if None in states else True)
+    return {"criteria": crit, "passed": passed}
