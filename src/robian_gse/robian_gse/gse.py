@@ -51,6 +51,22 @@ vertical equation into q3'' = dM g / m4 (DESIGN item 7). The answers, in order:
 3. the strokes are hard limits: a position beyond its stroke is clamped, its outward
    velocity and acceleration zeroed, and the event counted (``clamps``, per joint).
 
+What is *not* drift: an upper body whose centre of mass moves. The Fx and Fz equations
+make m3 q2 and m5 q4 follow M x_com and M z_com of the upper part (M its mass; the GSE
+reproduces these force inputs exactly), and then the weight of the displaced masses
+gives exactly the static moment of the displaced upper body, m3 g q2 = M g x_com. The
+normative gait leans the trunk 0.115 rad in positioning: x_com moves 23 mm forward, so
+q2 must rise to M / m3 * 23 mm = 0.091 m and, with the gait's swing on top, to 0.109 m.
+That is a stroke requirement (the paper sizes its strokes the same way, from its Fig. 8),
+so the parameter file's stroke_x is 0.12 m. With 0.10 m the slider clamps and the
+equivalence breaks (measured on the built-in gait's realistic wrench, 500 Hz, whole
+7 s schedule: pitch moment (ROS My = paper -Mz) nRMS 126 %, roll 64 %, and Fx 7 %).
+The alternatives that keep 0.10 m cost more than the stroke: starting q2 10 mm behind
+its static place (Fx unchanged, a constant m3 g 0.01 = 0.30 N m pitch-moment bias)
+fits, with 1.3 mm to spare, and raises the pitch moment's nRMS from 14.1 % to 18.1 %
+(15 mm: 22.0 %); a centring term (point 2) of 0.1 rad/s fits too but costs Fy 1.2 %,
+pitch moment 45 % and breaks the periodicity of q2 (12.8 % of the stroke per cycle).
+
 Bad input: a sample with a NaN/inf component, or a force beyond ``force_bound`` or a
 moment beyond ``moment_bound``, is rejected and counted, and the last valid input is
 held (the tick is still integrated and answered, so lockstep never stalls); a stamp that

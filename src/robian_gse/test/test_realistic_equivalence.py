@@ -10,15 +10,12 @@ motions periodic in the established cycles (under 2 % of the stroke per period).
 
 Stroke: the normative gait leans the trunk forward 0.115 rad during positioning, which
 moves the upper part's centre of mass 23 mm forward; the forward mass (m3 = 3.1 kg of
-12.3 kg) must then sit at q2 = 0.093 m just to match that static moment, and the gait
-adds its swing on top: q2 spans 0 to 0.109 m. The parameter file's stroke_x = 0.10 m
-is too short for that (the slider clamps and the equivalence breaks), so this test
-runs with stroke_x = 0.12 m; see the issue note.
+12.3 kg) follows it to q2 = 0.091 m (Fx equation) and the gait adds its swing on top:
+q2 spans 0 to 0.109 m, inside the parameter file's stroke_x = 0.12 m (robian_gse.gse,
+Drift). The file's strokes are used as they are.
 """
 
 from __future__ import annotations
-
-import dataclasses
 
 import numpy as np
 import pytest
@@ -38,7 +35,6 @@ from robian_sim.params import rppp_params
 pytestmark = pytest.mark.filterwarnings("ignore:Attaching a spec with an empty prefix")
 
 RATE = 500.0
-STROKE_X = 0.12  # [m] see the module docstring
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +51,7 @@ def run():
     if q.shape[0] != len(t):
         q, qd, qdd = q.T, qd.T, qdd.T
     w = np.array([body.wrench(q[k], qd[k], qdd[k]) for k in range(len(t))])
-    params = dataclasses.replace(rppp_params(), stroke_x=STROKE_X)
+    params = rppp_params()
     stamps = np.round(t * 1e9).astype(np.int64)
     Q, QD, QDD, gse = integrate_stream(stamps, w, params, GseConfig(dt=1.0 / RATE))
     stages = {s.name: (s.t0, s.t1) for s in laws.stages}

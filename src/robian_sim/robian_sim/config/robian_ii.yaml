@@ -15,7 +15,13 @@ rppp:
   m4: 1.82        # [kg] vertical moving mass, slider q3 (Table I)
   m5: 2.76        # [kg] lateral moving mass, slider q4 (Table I)
   Iy: 0.295       # [kg m^2] inertia of the 5 links about the vertical axis at q = 0 (Table I)
-  stroke_x: 0.10  # [m] +/- stroke of the forward slider
+  # [m] +/- stroke of the forward slider. A design parameter (the paper gives none; it
+  # sizes the strokes from its Fig. 8). The GSE's Fx equation makes m3 q2 follow M x_com of
+  # the upper part (M = 12.28 kg at 25 kg): the normative gait's trunk lean (0.115 rad)
+  # moves x_com 23 mm forward, so q2 rises to 0.091 m in positioning and the gait's swing
+  # takes it to 0.109 m (`robian analyze equivalence`, Fig. 8). 0.12 m keeps 10 % margin;
+  # 0.10 m clamps q2 and breaks the equivalence (see robian_gse.gse, Drift).
+  stroke_x: 0.12
   stroke_z: 0.05  # [m] +/- stroke of the vertical slider
   stroke_y: 0.10  # [m] +/- stroke of the lateral slider
 
