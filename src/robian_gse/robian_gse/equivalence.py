@@ -19,7 +19,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from robian_msgs_py.contract import GAIT_PERIOD_S
+from robian_msgs_py.contract import GAIT_PERIOD_S, PHYSICS_DT
 from robian_sim.params import RpppParams
 from robian_sim.rppp_model import SENSOR_FORCE, SENSOR_TORQUE, rppp_embedded_spec
 
@@ -68,6 +68,83 @@ def rppp_wrench_mujoco(
         out[k, :3] = d.sensordata[fa : fa + 3]
         out[k, 3:] = d.sensordata[ta : ta + 3]
     return out
+
+
+#: Set-point feed-forwards of rppp_wrench_servoed: "none" is what sim_node does (the PD
+#: law with velocity feed-forward only), "inverse" adds the embedded RPPP's own inverse
+#: dynamics of the law (q'' and gravity terms).
+FEEDFORWARDS = ("none", "inverse")
+
+
+def rppp_wrench_servoed(
+    t: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    params: RpppParams,
+    feedforward: str = "none",
+    physics_dt: float = PHYSICS_DT,
+    model: mujoco.MjModel | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The embedded RPPP *executed by its position servos* along the laws, as in a walk.
+
+    Unlike rppp_wrench_mujoco (the laws imposed exactly), this forward-simulates the
+    welded RPPP with the servo gains of the parameter file (robian_sim.rppp_model):
+    at each control tick k the set-points come from the law of tick k and are held
+    over the tick, as robian_sim.sim_core.Simulation.apply_command does (ctrl = q +
+    kv/kp q', a PD with velocity feed-forward); feedforward="inverse" adds the RPPP's
+    inverse dynamics of the law (mj_inverse of the embedded model: m q'' and the
+    weight on the vertical slider) to the set-point, ctrl += tau_ff / kp.
+
+    t: (N,) uniformly spaced tick times [s] (the step a multiple of physics_dt); q, qd,
+    qdd: (N, 4) laws (a row with NaN holds the previous set-point); physics_dt [s].
+    Returns (wrench (N, 6) at the embedding site at each tick [N, N m], the joint
+    positions reached (N, 4)). The motion starts at rest at q[0].
+    """
+    if feedforward not in FEEDFORWARDS:
+        raise ValueError(f"feedforward = {feedforward!r}; allowed: {FEEDFORWARDS}")
+    m = rppp_embedded_spec(params).compile() if model is None else model
+    m.opt.timestep = physics_dt
+    t = np.asarray(t, dtype=float)
+    step = float(np.median(np.diff(t)))
+    sub = int(round(step / physics_dt))
+    if sub < 1 or abs(sub * physics_dt - step) > 1e-9:
+        raise ValueError(
+            f"tick {step} s is not a multiple of physics_dt {physics_dt} s (need an integer)"
+        )
+    d, dinv = mujoco.MjData(m), mujoco.MjData(m)
+    fa = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, SENSOR_FORCE)]
+    ta = m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, SENSOR_TORQUE)]
+    # Actuators and joints share names (rppp_model); the servo of joint j drives dof j.
+    act = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, m.joint(j).name) for j in range(4)]
+    kp = m.actuator_gainprm[act, 0].copy()
+    kv = -m.actuator_biasprm[act, 2].copy()
+    q, qd, qdd = (np.asarray(a, dtype=float) for a in (q, qd, qdd))
+    first = int(np.flatnonzero(np.all(np.isfinite(q), axis=1))[0])
+    d.qpos[:] = q[first]
+    ctrl = q[first].copy()
+    w = np.empty((len(t), 6))
+    reached = np.empty((len(t), 4))
+    for k in range(len(t)):
+        if np.all(np.isfinite(q[k])) and np.all(np.isfinite(qd[k])):
+            ctrl = q[k] + kv / kp * qd[k]
+            if feedforward == "inverse" and np.all(np.isfinite(qdd[k])):
+                dinv.qpos[:], dinv.qvel[:], dinv.qacc[:] = q[k], qd[k], qdd[k]
+                mujoco.mj_inverse(m, dinv)
+                ctrl = ctrl + dinv.qfrc_inverse / kp
+        d.ctrl[act] = ctrl
+        mujoco.mj_forward(m, d)
+        w[k, :3] = d.sensordata[fa : fa + 3]
+        w[k, 3:] = d.sensordata[ta : ta + 3]
+        reached[k] = d.qpos
+        mujoco.mj_step(m, d, nstep=sub)
+    return w, reached
+
+
+def wrench_metrics(w: np.ndarray, ref: np.ndarray) -> dict[str, dict[str, float]]:
+    """Per component: rms_error, ref_std, nrms, corr of w (N, 6) against ref (N, 6)."""
+    ok = np.all(np.isfinite(w), axis=1) & np.all(np.isfinite(ref), axis=1)
+    return _metrics(np.asarray(w)[ok], np.asarray(ref)[ok])
 
 
 def _metrics(w: np.ndarray, ref: np.ndarray) -> dict[str, dict[str, float]]:

@@ -27,10 +27,13 @@ import numpy as np
 
 from robian_gse.equivalence import (
     COMPONENTS,
+    FEEDFORWARDS,
     GSE_INPUT_COMPONENTS,
     PAPER_NAMES,
     equivalence_report,
+    rppp_wrench_servoed,
     verdict,
+    wrench_metrics,
 )
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
@@ -302,6 +305,25 @@ def analyze(
     }
 
 
+def servo_check(run: RunSeries, params: RpppParams) -> dict[str, Any]:
+    """The RPPP executed by its servos along the laws, per feed-forward (FEEDFORWARDS).
+
+    What a walk's RPPP can do with the same commands: "none" as sim_node applies them
+    (PD with velocity feed-forward, set-points held over the tick), "inverse" with the
+    acceleration (inverse-dynamics) feed-forward added. Per mode: the wrench metrics
+    against /torso/wrench and the largest tracking error per joint [rad, m].
+    """
+    out = {}
+    for mode in FEEDFORWARDS:
+        w, reached = rppp_wrench_servoed(run.t, run.q, run.qd, run.qdd, params, mode)
+        ok = np.all(np.isfinite(run.q), axis=1)
+        out[mode] = {
+            "whole": wrench_metrics(w, run.wrench),
+            "max_tracking_error": np.abs(reached[ok] - run.q[ok]).max(axis=0).tolist(),
+        }
+    return out
+
+
 def _jsonable(result: dict[str, Any]) -> dict[str, Any]:
     out = dict(result)
     out["report"] = {k: v for k, v in result["report"].items() if k != "wrench_rppp"}
@@ -336,6 +358,13 @@ def print_table(bag: Path, result: dict[str, Any]) -> None:
         per = "".join(f" {_pct(rep['stages'][s][c]['nrms']):>11}" for s in stages)
         whole = f"{_pct(m['nrms']):>7} {m['corr']:8.5f}"
         print(f"  {c:<4} {PAPER_NAMES[c]:<6} {role:<8} {whole} |{per}")
+    if "servo" in result:
+        print("\n  the RPPP through its servos (not a #7 criterion; a walk's RPPP):")
+        for mode, sv in result["servo"].items():
+            what = "as sim_node: PD + q' ff" if mode == "none" else "PD + q' and q'' ff"
+            errs = " ".join(f"{c} {_pct(sv['whole'][c]['nrms']).strip()}" for c in COMPONENTS)
+            track = max(sv["max_tracking_error"][1:])
+            print(f"  {mode:<8} ({what}): nRMS [%] {errs}; sliders within {1000 * track:.2f} mm")
     print("\n  issue #7 criteria:")
     for c in ver["criteria"]:
         tag = {True: "PASS", False: "FAIL", None: "n/a "}[c["passed"]]
@@ -393,6 +422,11 @@ def main(argv: list[str], prog: str = "robian analyze equivalence") -> int:
     p.add_argument("--params", default="", help="parameter file (default: robian_sim's)")
     p.add_argument("--body-mass", type=float, default=0.0, help="[kg], 0: the file's")
     p.add_argument("--strict", action="store_true", help="exit 1 unless EQUIVALENT")
+    p.add_argument(
+        "--servo",
+        action="store_true",
+        help="also run the RPPP through its servos (without and with q'' feed-forward)",
+    )
     a = p.parse_args(argv)
     from robian_sim.gait import load_gait
     from robian_sim.params import load_params, rppp_params
@@ -405,6 +439,8 @@ def main(argv: list[str], prog: str = "robian analyze equivalence") -> int:
     cycles = stages.get("cycles")
     run = load_run(a.bag, params, a.laws)
     result = analyze(run, params, stages, cycles, float(laws.period))
+    if a.servo:
+        result["servo"] = servo_check(run, params)
     if a.out is not None:
         a.out.mkdir(parents=True, exist_ok=True)
         w = result["report"]["wrench_rppp"]

@@ -84,3 +84,27 @@ def test_periodicity(case):
     assert np.all(periodicity(t, q, t_from=2.4) < 1e-9)
     drifting = q + 0.01 * t[:, None]
     np.testing.assert_allclose(periodicity(t, drifting, t_from=2.4), 0.012, rtol=1e-6)
+
+
+def test_servoed_rppp_needs_acceleration_feedforward(case):
+    """Through its servos the RPPP tracks the laws; q'' feed-forward cuts the wrench error."""
+    from robian_gse.equivalence import rppp_wrench_servoed, wrench_metrics
+
+    params = case[0]
+    t = np.arange(0.0, 2.4, 1 / 500.0)  # the walk's control rate, 2 physics steps a tick
+    q, qd, qdd = smooth_motion(t)
+    w = wrench(q, qd, qdd, params)
+    sel = slice(None)
+    res = {}
+    for mode in ("none", "inverse"):
+        ws, reached = rppp_wrench_servoed(t[sel], q[sel], qd[sel], qdd[sel], params, mode)
+        res[mode] = wrench_metrics(ws, w[sel])
+        # The servos follow the law: within millimetres (a real forward simulation).
+        assert np.abs(reached - q[sel]).max() < 0.01
+        assert np.abs(reached - q[sel]).max() > 0.0
+    for c in ("Fx", "Fy", "Fz", "Mz"):
+        assert res["inverse"][c]["nrms"] < 0.5 * res["none"][c]["nrms"], (c, res)
+    with pytest.raises(ValueError, match="feedforward"):
+        rppp_wrench_servoed(t[:5], q[:5], qd[:5], qdd[:5], params, "magic")
+    with pytest.raises(ValueError, match="multiple of physics_dt"):
+        rppp_wrench_servoed(t[:5], q[:5], qd[:5], qdd[:5], params, physics_dt=0.003)
