@@ -331,7 +331,10 @@ def _jsonable(result: dict[str, Any]) -> dict[str, Any]:
 
 
 def _pct(x: float | None) -> str:
-    return "   n/a" if x is None or not math.isfinite(x) else f"{100 * x:6.2f}"
+    """A share in percent; values below 0.005 % with two significant digits (not 0.00)."""
+    if x is None or not math.isfinite(x):
+        return "   n/a"
+    return f"{100 * x:6.2f}" if abs(x) >= 5e-5 or x == 0.0 else f"{100 * x:6.1e}"
 
 
 def print_table(bag: Path, result: dict[str, Any]) -> None:
