@@ -324,10 +324,22 @@ def servo_check(run: RunSeries, params: RpppParams) -> dict[str, Any]:
     return out
 
 
+def _finite_or_none(x: Any) -> Any:
+    # Strict JSON has no NaN: a metric that is not defined (a component that does not
+    # move in a stage) is null.
+    if isinstance(x, dict):
+        return {k: _finite_or_none(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite_or_none(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
 def _jsonable(result: dict[str, Any]) -> dict[str, Any]:
     out = dict(result)
     out["report"] = {k: v for k, v in result["report"].items() if k != "wrench_rppp"}
-    return out
+    return _finite_or_none(out)
 
 
 def _pct(x: float | None) -> str:
@@ -462,9 +474,11 @@ def main(argv: list[str], prog: str = "robian analyze equivalence") -> int:
             run.t[okq], run.q[okq], run.qd[okq], run.qdd[okq], result["motions"],
             a.out / "fig8_motions.png", shown,
         )  # fmt: skip
-        (a.out / "equivalence.json").write_text(json.dumps(_jsonable(result), indent=2))
+        (a.out / "equivalence.json").write_text(
+            json.dumps(_jsonable(result), indent=2, allow_nan=False)
+        )
     if a.json:
-        print(json.dumps(_jsonable(result), indent=2))
+        print(json.dumps(_jsonable(result), indent=2, allow_nan=False))
     else:
         print_table(a.bag, result)
         if a.out is not None:
