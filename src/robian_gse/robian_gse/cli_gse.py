@@ -51,8 +51,8 @@ def _parse_value(text: str):
     return text
 
 
-def bag_tick_rate(bag: Path) -> tuple[float, int]:
-    """(control rate [Hz], number of /torso/wrench messages) of a recorded bag.
+def bag_tick_rate(bag: Path) -> tuple[float, int, bool]:
+    """(control rate [Hz], number of /torso/wrench messages, has /clock) of a bag.
 
     The rate is 1e9 / the median step of the header stamps [ns] (read from the CDR
     without deserialising); raises CliError if the bag has fewer than 2 wrenches.
@@ -76,18 +76,27 @@ def bag_tick_rate(bag: Path) -> tuple[float, int]:
     step = steps[len(steps) // 2]
     if step <= 0:
         raise CliError(f"{contract.TORSO_WRENCH.name} stamps do not increase in {str(bag)!r}")
-    return round(1e9 / step, 6), len(stamps)
+    return round(1e9 / step, 6), len(stamps), contract.CLOCK.name in reader.topics
 
 
 def graph(
-    bag: Path, out: Path, rate: float, gse_params: dict[str, object], timeout: float
+    bag: Path,
+    out: Path,
+    rate: float,
+    gse_params: dict[str, object],
+    timeout: float,
+    clock: bool = True,
 ) -> list[tuple[str, list[str]]]:
-    """(name, argv) of the recorder, gse_node and the lockstep player, in start order."""
+    """(name, argv) of the recorder, gse_node and the lockstep player, in start order.
+
+    clock: the bag has /clock (replayed, and gse_node on sim time); without it the
+    recorder stamps the output by receive time.
+    """
     c = contract
     rec = find_executable("robian_msgs_py", "recorder")
     gse = {
         "control_rate": rate,
-        "use_sim_time": True,
+        "use_sim_time": clock,
         # The player's lockstep subscription and the recorder.
         "expected_readers": [f"{c.GSE_COMMAND.name}:2"],
         "exit_on_done": True,
@@ -100,7 +109,7 @@ def graph(
         "play",
         str(bag),
         "--topics",
-        c.CLOCK.name,
+        *([c.CLOCK.name] if clock else []),
         c.TORSO_WRENCH.name,
         "--lockstep",
         "--wait-for",
@@ -165,10 +174,10 @@ def replay(
         raise CliError(f"bag {str(bag)!r} does not exist")
     if out.exists():
         raise CliError(f"output directory {str(out)!r} exists already")
-    bag_rate, ticks = bag_tick_rate(bag)
+    bag_rate, ticks, clock = bag_tick_rate(bag)
     rate = bag_rate if rate is None else float(rate)
     try:
-        nodes = graph(bag, out, rate, dict(gse_params or {}), timeout)
+        nodes = graph(bag, out, rate, dict(gse_params or {}), timeout, clock)
     except LaunchError as exc:
         raise CliError(str(exc)) from None
     logs = out.parent / f"{out.name}.logs"
