@@ -129,7 +129,9 @@ def _equivalence(argv: list[str], prog: str) -> int:
 
 def main(argv: list[str], prog: str = "robian analyze") -> int:
     """Dispatch `robian analyze <analysis> ...`."""
-    analyses = {"coupling": _coupling, "equivalence": _equivalence}
+    from robian_sim.cli_grf import main as _grf  # vertical GRF vs force plates (issue 6)
+
+    analyses = {"coupling": _coupling, "equivalence": _equivalence, "grf": _grf}
     if not argv or argv[0] in ("-h", "--help"):
         print(f"usage: {prog} {{{','.join(analyses)}}} BAG [options]")
         return 0 if argv else 1
