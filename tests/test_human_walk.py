@@ -1,0 +1,111 @@
+"""The human walk's bag through the analyses of issue 6: GRF per foot and both couplings.
+
+One short human25 walk is recorded by `robian walk` (separate processes over real
+DDS, lockstep); `robian analyze grf` and `robian analyze coupling` then read the bag
+as a user would. The force-plate comparison needs ../shared/data and is skipped with
+a reason without it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robian_sim import grf
+
+REPO = Path(__file__).resolve().parents[1]
+ROBIAN = REPO / ".venv" / "bin" / "robian"
+DATA = REPO / ".." / "shared" / "data"
+#: Simulated time of the run [s]: the quiet part of the positioning stage.
+DURATION = 0.5
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+
+
+def _robian(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    proc = subprocess.run(
+        [str(ROBIAN), *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env or os.environ.copy(),
+    )
+    if proc.returncode != 0:
+        print(proc.stdout, proc.stderr, file=sys.stderr)
+    return proc
+
+
+@pytest.fixture(scope="module")
+def human_bag(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("human") / "walk"
+    proc = _robian(
+        "walk", "--scenario", "human", "--pattern", "human", "--duration", str(DURATION),
+        "--out", str(out),
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return out
+
+
+def test_simulated_vertical_grf_carries_the_body_weight_in_quiet_stance(human_bag):
+    sim = grf.simulated_grf(human_bag)
+    assert sim.model == "human25"
+    assert sim.weight == pytest.approx(25.0 * 9.81, rel=0.01)
+    total = sim.vertical["left"] + sim.vertical["right"]
+    # The positioning blend starts from rest and moves slowly: after the first ticks,
+    # in which the body settles on the contact springs as the servos engage, the feet
+    # carry the weight (the CoM's vertical acceleration is under 2 % of g).
+    quiet = total[sim.t >= sim.t[0] + 0.1]
+    assert np.all(np.abs(quiet - 1.0) < 0.02), (quiet.min(), quiet.max())
+    # the sole frames are rotated into the world: the split is even in double stance
+    assert sim.vertical["left"][-1] == pytest.approx(0.5, abs=0.05)
+    # both feet are down from the first tick to the last: no complete stance
+    assert sim.stances == [] and sim.fell_at is None
+    assert len(sim.t) == round(DURATION * 500) + 1
+
+
+def test_analyze_grf_without_data_reports_the_simulation_alone(human_bag, tmp_path):
+    env = {**os.environ, grf.DATA_ENV: str(tmp_path / "no-such-dir")}
+    proc = _robian("analyze", "grf", str(human_bag), "--out", str(tmp_path), env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert "no complete stance" in proc.stdout
+    assert "no force-plate data" in proc.stdout
+    assert (tmp_path / "grf_stance.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.skipif(not DATA.is_dir(), reason=f"no force-plate data at {DATA}")
+def test_analyze_grf_compares_with_every_real_trial(human_bag, tmp_path):
+    proc = _robian("analyze", "grf", str(human_bag), "--json", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    d = json.loads(proc.stdout)
+    assert Path(d["data_dir"]).resolve() == DATA.resolve()
+    assert set(d["trials"]) == {"bmclab_walk1", "c3d_cgm24_walking01", "opensim_rajagopal_walk"}
+    for side in ("left", "right"):
+        foot = d["feet"][side]
+        assert foot["sim_stances"] == 0 and foot["sim_peaks_bw"] is None
+        assert foot["trials"], f"no trial has a {side} stance"
+        for e in foot["trials"].values():
+            assert 1.0 < e["peaks_bw"]["first"] < 1.45
+    assert Path(d["figure"]).is_file()
+    text = _robian("analyze", "grf", str(human_bag), "--out", str(tmp_path)).stdout
+    assert "opensim_rajagopal_walk" in text and "peaks" in text
+
+
+@pytest.mark.parametrize("variant", ["embedded", "inwalk"])
+def test_coupling_of_both_wrench_variants_is_printed(human_bag, variant):
+    proc = _robian("analyze", "coupling", str(human_bag), "--variant", variant, "--json")
+    assert proc.returncode == 0, proc.stderr
+    d = json.loads(proc.stdout)
+    fit = d["all"]
+    for k in ("k1", "k2"):
+        assert math.isfinite(fit[k]["k"]) and 0.0 <= fit[k]["r2"] <= 1.0
+    # the signs are reported as found, whatever they are
+    assert fit["paper_signs_hold"] == (fit["k1"]["k"] > 0 and fit["k2"]["k"] < 0)
+    table = _robian("analyze", "coupling", str(human_bag), "--variant", variant).stdout
+    assert "paper's signs (k1 > 0, k2 < 0):" in table
