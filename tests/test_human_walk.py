@@ -43,14 +43,19 @@ def _robian(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="module")
-def human_bag(tmp_path_factory) -> Path:
+def human_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     out = tmp_path_factory.mktemp("human") / "walk"
     proc = _robian(
         "walk", "--scenario", "human", "--pattern", "human", "--duration", str(DURATION),
         "--out", str(out),
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-2000:]
-    return out
+    return out, proc
+
+
+@pytest.fixture(scope="module")
+def human_bag(human_run) -> Path:
+    return human_run[0]
 
 
 def test_simulated_vertical_grf_carries_the_body_weight_in_quiet_stance(human_bag):
@@ -95,6 +100,16 @@ def test_analyze_grf_compares_with_every_real_trial(human_bag, tmp_path):
     assert Path(d["figure"]).is_file()
     text = _robian("analyze", "grf", str(human_bag), "--out", str(tmp_path)).stdout
     assert "opensim_rajagopal_walk" in text and "peaks" in text
+
+
+@pytest.mark.skipif(not DATA.is_dir(), reason=f"no force-plate data at {DATA}")
+def test_walk_summary_prints_the_grf_comparison(human_run):
+    _, proc = human_run
+    out = proc.stdout
+    assert "vertical ground reaction per foot [BW] (human25" in out
+    assert "left  sim: no complete stance" in out and "right sim: no complete stance" in out
+    # the summary's figures come before the bag line, the GRF lines among them
+    assert out.index("vertical ground reaction") < out.index("bag  ")
 
 
 @pytest.mark.parametrize("variant", ["embedded", "inwalk"])

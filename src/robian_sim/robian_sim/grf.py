@@ -588,3 +588,20 @@ def plot(sim: SimulatedGrf, trials: list[Trial], path: str | Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def walk_summary_lines(bag: str | Path, data_dir: str | Path | None = None) -> list[str]:
+    """The GRF comparison of a walk for `robian walk`'s summary; [] without force-plate data.
+
+    bag: the walk's bag; data_dir: None for :func:`default_data_dir`. A bag or data
+    that cannot be analysed gives one line saying why (the walk's summary stands).
+    """
+    d = Path(data_dir) if data_dir is not None else default_data_dir()
+    if d is None or not d.is_dir():
+        return []
+    try:
+        sim = simulated_grf(bag)
+        trials, _ = load_trials(d)
+    except GrfError as exc:
+        return [f"ground reaction  not compared: {exc}"]
+    return summary_lines(sim, trials, compare(sim, trials))
