@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robian_msgs_py import contract
 from robian_sim import grf
 
 REPO = Path(__file__).resolve().parents[1]
@@ -110,6 +111,27 @@ def test_walk_summary_prints_the_grf_comparison(human_run):
     assert "left  sim: no complete stance" in out and "right sim: no complete stance" in out
     # the summary's figures come before the bag line, the GRF lines among them
     assert out.index("vertical ground reaction") < out.index("bag  ")
+
+
+def test_the_offline_loop_reproduces_the_graph_bit_for_bit(human_bag):
+    # robian_control.human_walk runs sim_node's and gait_player's cores in the graph's
+    # lockstep order: its joint states must equal the bag's exactly, so experiments made
+    # with it hold for the graph.
+    from robian_control.human_walk import run_human_walk
+    from robian_msgs_py import convert as cv
+    from robian_msgs_py.decoded import read_decoded
+
+    bag = read_decoded(human_bag, {contract.JOINT_STATES.name})[contract.JOINT_STATES.name]
+    seen = []
+    r = run_human_walk("human", duration=DURATION, on_tick=lambda o: seen.append(o))
+    assert r.fell_at_s is None and r.ticks == round(DURATION * 500) == len(bag) - 1
+    assert [cv.time_to_ns(m.header.stamp) for m in bag] == [o.time_ns for o in seen]
+    for m, o in zip(bag, seen, strict=True):
+        assert list(m.name) == list(o.joint_names)
+        assert np.array_equal(np.asarray(m.position), o.q)
+        assert np.array_equal(np.asarray(m.velocity), o.qd)
+    with pytest.raises(ValueError, match="retargeted"):
+        run_human_walk("human", duration=0.1, ankle_dcm=1.0)
 
 
 @pytest.mark.parametrize("variant", ["embedded", "inwalk"])
