@@ -566,7 +566,7 @@ def plot(sim: SimulatedGrf, trials: list[Trial], path: str | Path) -> None:
         else:
             ax.text(
                 0.5,
-                0.5,
+                0.04,  # below the trials' curves, which are near 0 only at the stance ends
                 "no complete simulated stance",
                 transform=ax.transAxes,
                 ha="center",
@@ -579,7 +579,7 @@ def plot(sim: SimulatedGrf, trials: list[Trial], path: str | Path) -> None:
         ax.set_title(f"{side} foot")
         ax.set_xlabel("stance [%]")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="lower center")
+        ax.legend(fontsize=8, loc="upper right")
     axes[0].set_ylabel("vertical ground reaction [BW]")
     fig.suptitle(
         f"Vertical GRF per stance: {sim.model} simulation vs force plates"
