@@ -109,8 +109,8 @@ def test_walk_summary_prints_the_grf_comparison(human_run):
     out = proc.stdout
     assert "vertical ground reaction per foot [BW] (human25" in out
     assert "left  sim: no complete stance" in out and "right sim: no complete stance" in out
-    # the summary's figures come before the bag line, the GRF lines among them
-    assert out.index("vertical ground reaction") < out.index("bag  ")
+    # after the walk's own figures
+    assert out.index("foot slip") < out.index("vertical ground reaction")
 
 
 def test_the_offline_loop_reproduces_the_graph_bit_for_bit(human_bag):

@@ -246,11 +246,11 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     # time here includes starting the processes and discovery.
     summary.wall_time_s = wall if status == 0 else None
     print("\n".join(summary.lines()))
+    print(f"bag              {out}")
     if args.scenario == "human":  # vertical GRF vs the force plates, when the data exist
         from robian_sim.grf import walk_summary_lines
 
         print("\n".join(walk_summary_lines(out)) or "ground reaction  no force-plate data")
-    print(f"bag              {out}")
     if args.json:
         args.json.write_text(json.dumps(summary.to_dict(), indent=2))
     return 0 if status == 0 else 1
