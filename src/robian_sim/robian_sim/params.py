@@ -125,9 +125,19 @@ SCHEMA: dict[str, dict[str, tuple[float, float]]] = {
 }
 
 
+#: Sections that may be absent (older parameter files): robot_foot, robian16's robot sole
+#: (width_ratio: sole width / foot length [-]; rigid: 1 all contact points on the foot
+#: plate, 0 a sprung toe as human25's). Absent: robian16 keeps the anthropometric foot.
+OPTIONAL_SCHEMA: dict[str, dict[str, tuple[float, float]]] = {
+    "robot_foot": {"width_ratio": (0.2, 1.0), "rigid": (0.0, 1.0)},
+}
+
+
 def validate(data: dict[str, Any], source: str = "parameters") -> None:
-    """Check every section of SCHEMA: keys present, none unknown, values in range."""
-    for section, keys in SCHEMA.items():
+    """Check every section of SCHEMA (and OPTIONAL_SCHEMA's if present): keys present, none
+    unknown, values in range."""
+    optional = {k: v for k, v in OPTIONAL_SCHEMA.items() if k in data}
+    for section, keys in {**SCHEMA, **optional}.items():
         if section not in data:
             raise ParameterError(f"{source}: section {section!r} is missing")
         sec = data[section]
@@ -141,6 +151,10 @@ def validate(data: dict[str, Any], source: str = "parameters") -> None:
             )
         for key, (lo, hi) in keys.items():
             _require(sec, key, section, lo, hi)
+    if "robot_foot" in data and data["robot_foot"]["rigid"] not in (0, 1):
+        raise ParameterError(
+            f"{source}: robot_foot.rigid = {data['robot_foot']['rigid']} must be 0 or 1"
+        )
 
 
 @dataclass(frozen=True)

@@ -361,3 +361,35 @@ def test_embedding_wrench_in_motion_is_newton_euler_of_the_upper_part():
     assert np.linalg.norm(f - up.body_subtreemass[base] * -g) > 1.0  # really dynamic
     np.testing.assert_allclose(w[:3], f, atol=1e-7)
     np.testing.assert_allclose(w[3:], mom, atol=1e-7)
+
+
+def test_robian16_has_the_robot_foot_and_human25_the_anthropometric_one():
+    """robot_foot (parameter file): robian16's sole is 0.5 x its length wide and rigid."""
+    h, r = models.build_model("human25"), models.build_model("robian16")
+    rf = load_params()["robot_foot"]
+
+    def sole(model):
+        ys = [
+            model.geom_pos[g][1]
+            for g in range(model.ngeom)
+            if "left_contact" in model.geom(g).name
+        ]
+        bodies = {
+            model.body(model.geom_bodyid[g]).name
+            for g in range(model.ngeom)
+            if "left_contact" in model.geom(g).name
+        }
+        return max(ys) - min(ys) + 2 * model.geom_size[model.geom("left_contact_00").id][0], bodies
+
+    w_h, b_h = sole(h)
+    w_r, b_r = sole(r)
+    g = models.leg_geometry()
+    assert w_r == pytest.approx(rf["width_ratio"] * g["foot_length"], rel=1e-9)
+    assert g["foot_width"] == pytest.approx(w_r, rel=1e-9)
+    assert w_h == pytest.approx(models.body_dims(1.10).foot_width, rel=1e-9)
+    assert w_h < w_r
+    assert b_h == {"left_foot", "left_toes"} and b_r == {"left_foot"}  # rigid: no loaded toe
+    assert "toe_joint_x" not in g
+    # an older parameter file without the section keeps the anthropometric foot
+    old = {k: v for k, v in load_params().items() if k != "robot_foot"}
+    assert sole(models.build_model("robian16", params=old))[0] == pytest.approx(w_h)

@@ -54,6 +54,8 @@ def test_de_leva_table_sums_to_100_percent():
         ("actuators", "hip_pitch", 2.5, r"actuators\.hip_pitch = 2\.5.*2\.0\]"),
         ("joint_control", "leg_kp", "stiff", r"joint_control\.leg_kp must be a number"),
         ("body", "mass", 400.0, r"body\.mass = 400\.0.*\[5\.0, 200\.0\]"),
+        ("robot_foot", "rigid", 0.5, r"robot_foot\.rigid = 0\.5 must be 0 or 1"),
+        ("robot_foot", "width_ratio", 2.0, r"robot_foot\.width_ratio = 2\.0"),
     ],
 )
 def test_non_physical_values_are_rejected(tmp_path, section, key, value, match):

@@ -47,6 +47,15 @@ feet:
   toe_stiffness: 40.0  # [N m/rad] (forefoot bending spring, design choice)
   toe_damping: 0.5     # [N m s/rad]
 
+# robian16's feet (not human25's, which keep the anthropometric foot above). Robian II is
+# a robot: a sole plate as wide as DESIGN 7.1's prototype foot that walked (0.16 x 0.08 m;
+# de Leva's foot length, 0.16 m at 1.10 m, is kept) instead of the human's 0.055 H
+# (0.0605 m), which widens the lateral ZMP margin from +/-20 to +/-30 mm; rigid (no
+# loaded toe: the heel-rise + toe-spring launch tipped the robot in experiments).
+robot_foot:
+  width_ratio: 0.5  # sole width / foot length [-] (0.08 / 0.16, DESIGN 7.1)
+  rigid: 1          # 1: all 4 x 3 contact points on the foot plate; 0: sprung toe row
+
 # Joint PD gains tau = Kp (q_d - q) + Kv (qd_d - qd), realised by MuJoCo position
 # actuators. Values hold for the body section above; a model of another mass m and
 # height h scales them by (m h) / (mass height), as gravity torques scale.

@@ -221,7 +221,10 @@ def _add_pelvis(parent, d: BodyDims, mass: float, z0: float, floating: bool):
     return pelvis
 
 
-def _add_leg(pelvis, side: str, d: BodyDims, mass: float, data: dict[str, Any]) -> None:
+def _add_leg(
+    pelvis, side: str, d: BodyDims, mass: float, data: dict[str, Any], robot_foot: bool = False
+) -> None:
+    """One leg; robot_foot: robian16's robot sole (the parameter file's robot_foot section)."""
     sgn = 1.0 if side == "left" else -1.0
     hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll = contract.leg_joints(side)
     thigh = pelvis.add_body()
@@ -264,6 +267,14 @@ def _add_leg(pelvis, side: str, d: BodyDims, mass: float, data: dict[str, Any]) 
     for jn in (ankle_pitch, ankle_roll):
         _joint(foot, jn, _axis(jn))
     lf, ha, w = d.foot_length, d.ankle_height, d.foot_width
+    rf = data.get("robot_foot") if robot_foot else None
+    rigid = False
+    if rf is not None:
+        # Robian II is a robot: its sole is a plate as wide as DESIGN 7.1's prototype foot
+        # (0.16 x 0.08 m), not the anthropometric 0.055 H; rigid: every contact point on
+        # the foot body, the passive toe joint (kept for the joint-state contract) unloaded.
+        w = float(rf["width_ratio"]) * lf
+        rigid = bool(rf["rigid"])
     mf = DE_LEVA_MALE["foot"].mass_pct / 100.0 * mass
     mt = TOE_MASS_FRACTION * mf
     mr = mf - mt
@@ -314,7 +325,7 @@ def _add_leg(pelvis, side: str, d: BodyDims, mass: float, data: dict[str, Any]) 
     r = float(data["contact"]["sphere_radius"])
     for i, fx in enumerate(CONTACT_ROWS):
         x_heel = fx * lf
-        on_toes = x_heel > MTP_FROM_HEEL * lf
+        on_toes = x_heel > MTP_FROM_HEEL * lf and not rigid
         body = toes if on_toes else foot
         for k, cy in enumerate(CONTACT_COLUMNS):
             g = body.add_geom()
@@ -613,7 +624,7 @@ def build_spec(
     if kind in ("human25", "robian16"):
         _add_floor(spec, data)
         for side in contract.SIDES:
-            _add_leg(pelvis, side, d, m, data)
+            _add_leg(pelvis, side, d, m, data, robot_foot=kind == "robian16")
     if kind in ("human25", "upper_body"):
         _add_upper(pelvis, d, m)
         _add_embedding_sensors(spec)

@@ -226,7 +226,8 @@ def leg_geometry(
     ankle), standing_pelvis_height (pelvis origin = base_link = down-torso CoM =
     embedding point above the ground, straight legs), hip_height (hip centres above
     the ground), com_height (whole-body CoM of robian16 standing straight; needs a
-    model build), mass, height.
+    model build), mass, height. With the parameter file's robot_foot section the foot
+    width is robian16's robot sole's, and a rigid sole has no toe_joint_x.
     """
     m, h, data = _defaults(mass, height, params)
     d = body_dims(h)
@@ -248,6 +249,11 @@ def leg_geometry(
         "mass": m,
         "height": h,
     }
+    rf = data.get("robot_foot")
+    if rf is not None:  # robian16's robot sole (parameter file robot_foot; builder._add_leg)
+        out["foot_width"] = float(rf["width_ratio"]) * d.foot_length
+        if rf["rigid"]:
+            del out["toe_joint_x"]  # no loaded toe hinge: the heel-off pivot is the toe tip
     try:
         from robian_sim.models.builder import standing_com_height
     except ImportError:  # the builder is not there yet (early commit)
