@@ -100,3 +100,6 @@ def test_robian_graph_runs_gse_and_zmp_controller(tmp_path):
     rppp = _stamps(out, contract.RPPP_COMMAND.name)
     assert len(rppp) >= n - 1 and rppp == sorted(rppp)
     assert len(_stamps(out, contract.ZMP_FILTERED.name)) >= n - 1
+    # the DCM ankle strategy's leg offsets travel to gait_player tick by tick
+    corr = _stamps(out, contract.LEG_CORRECTION.name)
+    assert len(corr) >= n - 1 and corr == sorted(corr)

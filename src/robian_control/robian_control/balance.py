@@ -93,6 +93,25 @@ class BalanceOutput:
     dcm_error: np.ndarray | None = None
 
 
+def soft_stroke(
+    q: float, qd: float, qdd: float, stroke: float, knee: float
+) -> tuple[float, float, float]:
+    """A slider command limited smoothly to +/- stroke [m], unchanged within +/- knee [m].
+
+    Beyond the knee q -> knee + b tanh((q - knee) / b) with b = stroke - knee (C1 at the
+    knee), and qd [m/s], qdd [m/s^2] through the chain rule, so a mass that a hard clip
+    would stop at the stroke end within one tick (a force spike on the robot) decelerates
+    on the way there instead.
+    """
+    sign = 1.0 if q >= 0 else -1.0
+    b = stroke - knee
+    u = (abs(q) - knee) / b
+    th = float(np.tanh(u))
+    d1 = 1.0 - th * th
+    d2 = -2.0 * d1 * th / b
+    return sign * (knee + b * th), d1 * qd, d1 * qdd + sign * d2 * qd * qd
+
+
 class FootKinematics:
     """Sole poses relative to the pelvis from joint positions and the IMU orientation.
 
@@ -148,7 +167,11 @@ class BalanceController:
     zmp_ref(t) -> [x, y] and foot_positions(t) -> {side: [x, y, z]} (the planned
     soles); strokes: {slider joint: +/- stroke [m]}; dt: control period [s];
     cutoff_hz: the ZMP low-pass cut-off [Hz]; enabled: False passes the GSE laws
-    through unchanged (the ZMP is still estimated, for the record).
+    through unchanged (the ZMP is still estimated, for the record); odometry: "planned"
+    or "anchored" (see _anchored_pelvis); legs: the leg balance measures (None: off);
+    soft_limit: share of each stroke beyond which the slider commands are limited smoothly
+    (soft_stroke; 0: a hard clip at the stroke); ref_follows_feet: with "anchored"
+    odometry, shift the ZMP and DCM references by the feet's landing offsets (_feet_shift).
     """
 
     def __init__(
@@ -162,7 +185,14 @@ class BalanceController:
         enabled: bool = True,
         odometry: str = "planned",
         legs: LegStrategyGains | None = None,
+        soft_limit: float = 0.0,
+        ref_follows_feet: bool = False,
     ):
+        self.ref_follows_feet = ref_follows_feet
+        self._shift = np.zeros(2)
+        if not 0.0 <= soft_limit < 1.0:
+            raise ValueError(f"soft_limit must be in [0, 1), got {soft_limit}")
+        self.soft_limit = soft_limit
         if odometry not in ("planned", "anchored"):
             raise ValueError(f"odometry must be 'planned' or 'anchored', got {odometry!r}")
         self.odometry = odometry
@@ -203,6 +233,8 @@ class BalanceController:
         total = sum(weights.values())
         if self.odometry == "anchored":
             pelvis = self._anchored_pelvis(t, poses, planned, weights)
+            if self.ref_follows_feet:
+                self._shift = self._feet_shift(planned, weights)
         elif total > 1e-6:
             pelvis = (
                 sum(
@@ -226,7 +258,7 @@ class BalanceController:
         feet = {s: FootWrench(pelvis + poses[s][0], poses[s][1], foot_wrenches[s]) for s in poses}
         zmp, _ = zmp_from_feet(feet, z=float(np.mean([f.position[2] for f in feet.values()])))
         zmp_f = self.lowpass(zmp) if zmp is not None else self.lowpass.y
-        ref = np.asarray(self.pattern.zmp_ref(t), dtype=float)[:2]
+        ref = np.asarray(self.pattern.zmp_ref(t), dtype=float)[:2] + self._shift
         names = tuple(gse_names)
         rq = np.array(gse_q, dtype=float)
         rqd = np.array(gse_qd, dtype=float)
@@ -250,7 +282,12 @@ class BalanceController:
         clamped = False
         for j, stroke in self.strokes.items():
             i = names.index(j)
-            if abs(rq[i]) > stroke:
+            if self.enabled and self.soft_limit > 0 and abs(rq[i]) > self.soft_limit * stroke:
+                rq[i], rqd[i], rqdd[i] = soft_stroke(
+                    rq[i], rqd[i], rqdd[i], stroke, self.soft_limit * stroke
+                )
+                clamped = True
+            elif abs(rq[i]) > stroke:
                 rq[i] = float(np.clip(rq[i], -stroke, stroke))
                 rqd[i] = 0.0
                 rqdd[i] = 0.0
@@ -312,7 +349,23 @@ class BalanceController:
         omega = float(np.sqrt(9.81 / max(float(ref[2]), 0.1)))
         xi = com[:2] + com_vel[:2] / omega
         xi_ref = ref[:2] + ref_v[:2] / omega
-        return xi - xi_ref
+        return xi - xi_ref - self._shift
+
+    def _feet_shift(self, planned, weights) -> np.ndarray:
+        """Load-weighted offset (x, y) [m] of the anchored feet from their planned spots.
+
+        Feet land off their planned spots (a few cm after a few steps); with the
+        references shifted by it, the ZMP and DCM are tracked relative to the feet the
+        robot stands on, not to where the plan wanted them (footstep adaptation).
+        """
+        w = {s: weights[s] for s in weights if self._loaded.get(s)}
+        tot = sum(w.values())
+        if tot <= 1e-6:
+            return self._shift
+        return (
+            sum(w[s] * (self._anchor[s][:2] - np.asarray(planned[s], dtype=float)[:2]) for s in w)
+            / tot
+        )
 
     def _leg_offsets(self, t, pelvis, quat, weights, dcm_err) -> dict[str, float]:
         """Leg joint offsets [rad]: stance-ankle strategy, world-frame swing foot, step shift."""

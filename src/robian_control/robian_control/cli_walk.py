@@ -116,10 +116,13 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     # Readers each publisher waits for at its first message (the recorder
     # is one of them), so that tick 0 is in the bag however slow discovery is.
     c = contract
+    # DCM ankle strategy (zmp_controller -> /zmp_controller/leg_correction -> gait_player)
+    ankle = model == "robian16" and not args.no_zmp and not args.no_ankle
     player = {
         "model": model,
         "pattern": args.pattern,
         "gait_source": args.gait,
+        "leg_correction": ankle,
         "expected_readers": [f"{c.LEG_COMMAND.name}:2"]
         + ([f"{c.UPPER_COMMAND.name}:2"] if model == "human25" else []),
         **common,
@@ -135,6 +138,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         )
         zmp = {
             "zmp_enabled": not args.no_zmp,
+            "ankle_dcm": 1.0 if ankle else 0.0,
             "pattern": args.pattern,
             "gait_source": args.gait,
             "control_rate": rate,
@@ -143,7 +147,8 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
                 f"{c.ZMP.name}:1",
                 f"{c.ZMP_FILTERED.name}:1",
                 f"{c.ZMP_MASS_ACCEL.name}:1",
-            ],
+            ]
+            + ([f"{c.LEG_CORRECTION.name}:2"] if ankle else []),
             **common,
         }
         nodes.append(
@@ -176,6 +181,9 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         help="robian16 legs: the ZMP-consistent pattern or the raw human replay",
     )
     p.add_argument("--no-zmp", action="store_true", help="ZMP control off (GSE laws unchanged)")
+    p.add_argument(
+        "--no-ankle", action="store_true", help="no DCM ankle strategy: the moving masses alone"
+    )
     p.add_argument("--clock", choices=("lockstep", "realtime"), default="lockstep")
     p.add_argument("--duration", type=float, default=0.0, help="[s], 0: the whole schedule")
     p.add_argument("--gait", default="normative", help="normative or a marker file")

@@ -4,15 +4,20 @@ A pure reaction to /joint_states: each state message of tick k is answered by
 the targets of tick k, stamped with the same time, so the simulator's lockstep
 can match them (DESIGN section 3). Exits when /robian/run_state says done or
 aborted.
+
+With the parameter leg_correction (robian walk sets it when zmp_controller runs its DCM
+ankle strategy), the /leg/joint_command of tick k waits for zmp_controller's
+/zmp_controller/leg_correction of tick k and adds its offsets to the pattern's targets.
 """
 
 from __future__ import annotations
 
 import sys
 
+import numpy as np
 from rclpy.node import Node
 
-from robian_control.player import PATTERNS, GaitPlayer
+from robian_control.player import PATTERNS, GaitPlayer, JointTargets
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py.lifecycle import run_until_finished
@@ -32,6 +37,9 @@ class GaitPlayerNode(Node):
         self.declare_parameter("model", "robian16")
         self.declare_parameter("pattern", "retargeted")
         self.declare_parameter("gait_source", "normative")
+        self.declare_parameter("leg_correction", False)
+        self.leg_correction = bool(self.get_parameter("leg_correction").value)
+        self._pending: dict[int, dict[str, object]] = {}
         model = self.get_parameter("model").value
         pattern = self.get_parameter("pattern").value
         if pattern not in PATTERNS:
@@ -43,6 +51,13 @@ class GaitPlayerNode(Node):
             self._on_state,
             contract.JOINT_STATES.qos.to_rclpy(),
         )
+        if self.leg_correction:
+            self.create_subscription(
+                contract.LEG_CORRECTION.msg_class,
+                contract.LEG_CORRECTION.name,
+                self._on_correction,
+                contract.LEG_CORRECTION.qos.to_rclpy(),
+            )
         self.create_subscription(
             contract.RUN_STATE.msg_class,
             contract.RUN_STATE.name,
@@ -66,7 +81,38 @@ class GaitPlayerNode(Node):
         if not self.started:
             self.player.start_from(stamp * 1e-9, dict(zip(msg.name, msg.position, strict=True)))
             self.started = True
-        for topic, tg in self.player.targets(stamp * 1e-9).items():
+        targets = self.player.targets(stamp * 1e-9)
+        if not self.leg_correction:
+            self._publish(stamp, targets)
+            return
+        slot = self._pending.setdefault(stamp, {})
+        slot["targets"] = targets
+        self._try(stamp)
+
+    def _on_correction(self, msg) -> None:
+        stamp = cv.time_to_ns(msg.header.stamp)
+        self._pending.setdefault(stamp, {})["correction"] = msg
+        self._try(stamp)
+
+    def _try(self, stamp: int) -> None:
+        slot = self._pending[stamp]
+        if len(slot) < 2:
+            return
+        del self._pending[stamp]
+        for s in [s for s in self._pending if s < stamp]:  # ticks the sim has moved past
+            del self._pending[s]
+        targets = slot["targets"]
+        _, names, dq, _, _ = cv.joint_trajectory_arrays(slot["correction"])
+        leg = targets[contract.LEG_COMMAND.name]
+        q = np.array(leg.q, dtype=float)
+        index = {n: i for i, n in enumerate(leg.names)}
+        for n, v in zip(names, dq, strict=True):
+            q[index[n]] += v
+        targets[contract.LEG_COMMAND.name] = JointTargets(leg.names, q, leg.qd, leg.qdd)
+        self._publish(stamp, targets)
+
+    def _publish(self, stamp: int, targets: dict) -> None:
+        for topic, tg in targets.items():
             publish_reliably(
                 self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd)
             )

@@ -5,6 +5,14 @@ Collects, for each tick, /joint_states, /imu, /foot_contact/left and /right and
 tick k), runs robian_control.balance.BalanceController, and publishes /zmp,
 /zmp/filtered, /zmp_controller/mass_accel and the command the robot executes,
 /rppp/joint_command. It never subscribes to /odom: hardware has none.
+
+With the leg strategy on (parameter ankle_dcm > 0, the default: the DCM ankle strategy,
+driven by the DCM error, never by the ZMP error, DESIGN 7, and the stance-hip pelvis
+attitude feedback of SIMBICON, Yin et al. 2007, from the IMU), it also publishes the leg
+target offsets of each tick on /zmp_controller/leg_correction (all 12 contract.LEG_JOINTS, 0
+where none); gait_player (parameter leg_correction) adds them to the pattern's
+/leg/joint_command of the same tick, so the robot still executes one leg command, from one
+node.
 """
 
 from __future__ import annotations
@@ -16,7 +24,12 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from robian_control.balance import BalanceController, FootKinematics, PatternReference
+from robian_control.balance import (
+    BalanceController,
+    FootKinematics,
+    LegStrategyGains,
+    PatternReference,
+)
 from robian_control.zmp import MassLawGains
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
@@ -60,6 +73,14 @@ class ZmpControllerNode(Node):
         self.declare_parameter("pattern", "retargeted")
         self.declare_parameter("gait_source", "normative")
         self.declare_parameter("params_file", "")
+        # leg odometry: "anchored" (feet fixed where they touched down) or "planned"
+        self.declare_parameter("odometry", "anchored")
+        # DCM ankle strategy gain [-] (0: off, the moving masses alone) and the stance-hip
+        # pelvis attitude share [-] that goes with it (LegStrategyGains); both need ZMP on
+        self.declare_parameter("ankle_dcm", 1.0)
+        self.declare_parameter("pelvis_attitude", 0.8)
+        # references follow the feet's landing offsets (BalanceController._feet_shift)
+        self.declare_parameter("ref_follows_feet", True)
         gp = self.get_parameter
         from robian_sim import models
         from robian_sim.params import load_params, rppp_params
@@ -72,6 +93,16 @@ class ZmpControllerNode(Node):
             self._pattern(gp("gait_source").value), kinematics.sole_from_ankle
         )
         gains = MassLawGains(k_zmp=gp("k_zmp").value, k_p=gp("k_p").value, k_v=gp("k_v").value)
+        enabled = bool(gp("zmp_enabled").value)
+        ankle = float(gp("ankle_dcm").value)
+        legs = None
+        if enabled and ankle > 0:
+            legs = LegStrategyGains(
+                ankle_dcm=ankle,
+                pelvis_attitude=float(gp("pelvis_attitude").value),
+                servo_kp=float(params["joint_control"]["leg_kp"]),
+                mass=float(params["body"]["mass"]),
+            )
         self.core = BalanceController(
             kinematics,
             pattern,
@@ -83,7 +114,10 @@ class ZmpControllerNode(Node):
             dt=1.0 / float(gp("control_rate").value),
             cutoff_hz=float(gp("cutoff_hz").value),
             gains=gains,
-            enabled=bool(gp("zmp_enabled").value),
+            enabled=enabled,
+            odometry=str(gp("odometry").value),
+            legs=legs,
+            ref_follows_feet=bool(gp("ref_follows_feet").value),
         )
         self.pending: dict[int, dict[str, object]] = {}
         self.dropped = 0
@@ -108,14 +142,18 @@ class ZmpControllerNode(Node):
             0.02, self._advertise_when_inputs_exist, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
         self.finished = False
-        self.get_logger().info(f"ZMP control {'on' if self.core.enabled else 'off'}")
+        self.get_logger().info(
+            f"ZMP control {'on' if self.core.enabled else 'off'}, ankle strategy "
+            f"{'on' if self.core.legs is not None else 'off'}, odometry {self.core.odometry}"
+        )
 
     def _advertise_when_inputs_exist(self) -> None:
         if any(self.count_publishers(t.name) == 0 for t in INPUTS):
             return
+        outputs = OUTPUTS + ((contract.LEG_CORRECTION,) if self.core.legs is not None else ())
         self.pubs = {
             t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
-            for t in OUTPUTS
+            for t in outputs
         }
         self._ready_timer.cancel()
 
@@ -165,6 +203,13 @@ class ZmpControllerNode(Node):
         publish_reliably(
             self.pubs[contract.ZMP_MASS_ACCEL.name], cv.vector3_msg(stamp, frame, out.mass_accel)
         )
+        if self.core.legs is not None:
+            off = np.array([out.leg_offsets.get(n, 0.0) for n in contract.LEG_JOINTS])
+            z = np.zeros(len(off))
+            publish_reliably(
+                self.pubs[contract.LEG_CORRECTION.name],
+                cv.joint_trajectory_msg(stamp, contract.LEG_JOINTS, off, z, z),
+            )
         publish_reliably(
             self.pubs[contract.RPPP_COMMAND.name],
             cv.joint_trajectory_msg(stamp, out.rppp_names, out.rppp_q, out.rppp_qd, out.rppp_qdd),

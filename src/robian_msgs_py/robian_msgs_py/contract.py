@@ -253,6 +253,12 @@ ZMP_MASS_ACCEL = Topic(
     QOS_STREAM,
     "commanded correction accelerations of the moving masses [m/s^2]",
 )
+LEG_CORRECTION = Topic(
+    "/zmp_controller/leg_correction",
+    "trajectory_msgs/msg/JointTrajectory",
+    QOS_STREAM,
+    "leg target offsets of the DCM ankle strategy [rad], added to /leg by gait_player",
+)
 RUN_STATE = Topic(
     "/robian/run_state", "std_msgs/msg/String", QOS_EVENT, "running | done | aborted"
 )
@@ -283,6 +289,7 @@ TOPICS: tuple[Topic, ...] = (
     ZMP,
     ZMP_FILTERED,
     ZMP_MASS_ACCEL,
+    LEG_CORRECTION,
     RUN_STATE,
     ESTOP,
     DIAGNOSTICS,

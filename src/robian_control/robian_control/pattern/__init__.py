@@ -6,7 +6,7 @@ Entry points: ``retarget(gait=None, geometry=None, ...) -> RetargetedPattern`` a
 ``plot_pattern(pattern, path)``.
 """
 
-from robian_control.pattern.footsteps import DEFAULT_STAGES, Footstep, WalkParams
+from robian_control.pattern.footsteps import DEFAULT_STAGES, HUMANLIKE, Footstep, WalkParams
 from robian_control.pattern.geometry import LegGeometry, PatternError, robian16_geometry
 from robian_control.pattern.retarget import (
     PlanOptions,
@@ -25,6 +25,7 @@ __all__ = [
     "PlanOptions",
     "RetargetedPattern",
     "WalkParams",
+    "HUMANLIKE",
     "human_likeness",
     "max_step_length",
     "plot_pattern",

@@ -60,16 +60,31 @@ class WalkParams:
     step_length: float = 0.25
     first_step_length: float = 0.125
     n_steps: int = 4
-    step_width: float | None = None
+    # The defaults below are the walkable ones (measured on robian16 with the robot foot,
+    # ZMP control and the DCM ankle strategy: the whole schedule stands); HUMANLIKE keeps
+    # the human's heel rise and toe-up landing, which fell at lift-off/landing.
+    step_width: float | None = 0.10
     clearance: float = 0.05
-    toe_off_pitch: float = math.radians(45.0)
-    heel_strike_pitch: float = math.radians(10.0)
+    toe_off_pitch: float = 0.0
+    heel_strike_pitch: float = 0.0
     pre_swing: float = 0.08
     toe_off_window: float = 0.4
     lift_exponents: tuple[float, float] = (3.0, 5.0)
     zmp_roll: float = 0.015
     first_swing: str = "right"
-    swing_forward_share: float = 1.0
+    swing_forward_share: float = 0.8
+
+
+#: The human-like variant of the pattern (issue 8's human-likeness): heel rise to 45 deg
+#: before lift-off, a 10 deg toe-up landing, feet at the hip spacing and a swing that moves
+#: forward until touch-down. With PlanOptions(knee_max=35 deg) it plans, but on robian16 the
+#: heel rise about the forefoot tips the robot at lift-off (measured): not the walk default.
+HUMANLIKE = WalkParams(
+    step_width=None,
+    toe_off_pitch=math.radians(45.0),
+    heel_strike_pitch=math.radians(10.0),
+    swing_forward_share=1.0,
+)
 
 
 @dataclass(frozen=True)
@@ -107,7 +122,10 @@ def plan_footsteps(
     t_ss = params.step_time * (1.0 - params.double_support)
     t_ds = params.step_time * params.double_support
     width = geom.hip_spacing if params.step_width is None else params.step_width
-    y = {"left": width / 2.0, "right": -width / 2.0}
+    # The robot stands with its feet under the hips (the simulator's standing posture);
+    # each foot's first step sets it on its step_width line.
+    y = {"left": geom.hip_spacing / 2.0, "right": -geom.hip_spacing / 2.0}
+    y_walk = {"left": width / 2.0, "right": -width / 2.0}
     x = {"left": 0.0, "right": 0.0}
     start = {s: (x[s], y[s]) for s in ("left", "right")}
     steps: list[Footstep] = []
@@ -133,8 +151,8 @@ def plan_footsteps(
     lengths = [params.first_step_length] + [params.step_length] * params.n_steps
     for k, length in enumerate(lengths):
         x1 = x[other(side)] + length
-        steps.append(Footstep(side, x[side], y[side], x1, y[side], t, t + t_ss))
-        x[side] = x1
+        steps.append(Footstep(side, x[side], y[side], x1, y_walk[side], t, t + t_ss))
+        x[side], y[side] = x1, y_walk[side]
         t = t + t_ss + t_ds
         side = other(side)
         if k == 0:

@@ -35,8 +35,8 @@ rppp_actuators:
 # linear spring-damper in the normal direction. The mapping of stiffness and damping
 # to MuJoCo's mass-normalised solref/solimp is robian_sim.models.contact.contact_solref.
 contact:
-  stiffness: 20000.0  # [N/m] per contact point (25 kg on 24 points: 0.51 mm static sinkage)
-  damping: 200.0      # [N s/m] per contact point
+  stiffness: 50000.0  # [N/m] per contact point (25 kg on 24 points: 0.20 mm static sinkage)
+  damping: 600.0      # [N s/m] per contact point
   friction: 0.9       # sliding friction coefficient (<= 1; rubber sole on a hard floor)
   impedance: 0.5      # MuJoCo solimp d (constant); 0.9 made the feet bounce (contact_solref)
   impratio: 10.0      # MuJoCo frictional-to-normal impedance ratio (less tangential creep)
