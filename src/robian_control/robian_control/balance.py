@@ -539,3 +539,61 @@ class PatternReference:
             rot_y = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
             out[side] = ankle + rot_y @ off
         return out
+
+
+#: zmp_controller's defaults for the walk (measured: robian16 stands the whole schedule).
+DEFAULT_ODOMETRY = "anchored"
+DEFAULT_ANKLE_DCM = 1.0
+DEFAULT_PELVIS_ATTITUDE = 0.8
+
+
+def controller_for(
+    params: dict,
+    pattern,
+    dt: float,
+    enabled: bool = True,
+    cutoff_hz: float = 10.0,
+    gains: MassLawGains | None = None,
+    odometry: str = DEFAULT_ODOMETRY,
+    ankle_dcm: float = DEFAULT_ANKLE_DCM,
+    pelvis_attitude: float = DEFAULT_PELVIS_ATTITUDE,
+    ref_follows_feet: bool = True,
+) -> BalanceController:
+    """The BalanceController of robian16 as zmp_controller runs it (one place for both the
+    node and robian_control.walk_offline).
+
+    params: loaded parameter file (robian_sim.params.load_params); pattern: a
+    RetargetedPattern; dt: control period [s]; enabled: ZMP control on; ankle_dcm: DCM
+    ankle strategy gain [-] (0, or ZMP control off: no leg strategy at all, the moving
+    masses alone); pelvis_attitude: stance-hip pelvis attitude share [-]; the others as
+    BalanceController.
+    """
+    from robian_sim import models
+    from robian_sim.params import rppp_params
+
+    rp = rppp_params(params)
+    kinematics = FootKinematics(models.build_model("robian16", params=params))
+    legs = None
+    if enabled and ankle_dcm > 0:
+        legs = LegStrategyGains(
+            ankle_dcm=ankle_dcm,
+            pelvis_attitude=pelvis_attitude,
+            servo_kp=float(params["joint_control"]["leg_kp"]),
+            mass=float(params["body"]["mass"]),
+        )
+    return BalanceController(
+        kinematics,
+        PatternReference(pattern, kinematics.sole_from_ankle),
+        strokes={
+            "rppp_slide_x": rp.stroke_x,
+            "rppp_slide_y": rp.stroke_y,
+            "rppp_slide_z": rp.stroke_z,
+        },
+        dt=dt,
+        cutoff_hz=cutoff_hz,
+        gains=gains,
+        enabled=enabled,
+        odometry=odometry,
+        legs=legs,
+        ref_follows_feet=ref_follows_feet,
+    )

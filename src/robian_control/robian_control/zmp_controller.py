@@ -25,10 +25,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from robian_control.balance import (
-    BalanceController,
-    FootKinematics,
-    LegStrategyGains,
-    PatternReference,
+    DEFAULT_ANKLE_DCM,
+    DEFAULT_ODOMETRY,
+    DEFAULT_PELVIS_ATTITUDE,
+    controller_for,
 )
 from robian_control.zmp import MassLawGains
 from robian_msgs_py import contract
@@ -74,49 +74,27 @@ class ZmpControllerNode(Node):
         self.declare_parameter("gait_source", "normative")
         self.declare_parameter("params_file", "")
         # leg odometry: "anchored" (feet fixed where they touched down) or "planned"
-        self.declare_parameter("odometry", "anchored")
+        self.declare_parameter("odometry", DEFAULT_ODOMETRY)
         # DCM ankle strategy gain [-] (0: off, the moving masses alone) and the stance-hip
         # pelvis attitude share [-] that goes with it (LegStrategyGains); both need ZMP on
-        self.declare_parameter("ankle_dcm", 1.0)
-        self.declare_parameter("pelvis_attitude", 0.8)
+        self.declare_parameter("ankle_dcm", DEFAULT_ANKLE_DCM)
+        self.declare_parameter("pelvis_attitude", DEFAULT_PELVIS_ATTITUDE)
         # references follow the feet's landing offsets (BalanceController._feet_shift)
         self.declare_parameter("ref_follows_feet", True)
         gp = self.get_parameter
-        from robian_sim import models
-        from robian_sim.params import load_params, rppp_params
+        from robian_sim.params import load_params
 
         params = load_params(gp("params_file").value or None)
-        rp = rppp_params(params)
-        model = models.build_model("robian16", params=params)
-        kinematics = FootKinematics(model)
-        pattern = PatternReference(
-            self._pattern(gp("gait_source").value), kinematics.sole_from_ankle
-        )
-        gains = MassLawGains(k_zmp=gp("k_zmp").value, k_p=gp("k_p").value, k_v=gp("k_v").value)
-        enabled = bool(gp("zmp_enabled").value)
-        ankle = float(gp("ankle_dcm").value)
-        legs = None
-        if enabled and ankle > 0:
-            legs = LegStrategyGains(
-                ankle_dcm=ankle,
-                pelvis_attitude=float(gp("pelvis_attitude").value),
-                servo_kp=float(params["joint_control"]["leg_kp"]),
-                mass=float(params["body"]["mass"]),
-            )
-        self.core = BalanceController(
-            kinematics,
-            pattern,
-            strokes={
-                "rppp_slide_x": rp.stroke_x,
-                "rppp_slide_y": rp.stroke_y,
-                "rppp_slide_z": rp.stroke_z,
-            },
+        self.core = controller_for(
+            params,
+            self._pattern(gp("gait_source").value),
             dt=1.0 / float(gp("control_rate").value),
+            enabled=bool(gp("zmp_enabled").value),
             cutoff_hz=float(gp("cutoff_hz").value),
-            gains=gains,
-            enabled=enabled,
+            gains=MassLawGains(k_zmp=gp("k_zmp").value, k_p=gp("k_p").value, k_v=gp("k_v").value),
             odometry=str(gp("odometry").value),
-            legs=legs,
+            ankle_dcm=float(gp("ankle_dcm").value),
+            pelvis_attitude=float(gp("pelvis_attitude").value),
             ref_follows_feet=bool(gp("ref_follows_feet").value),
         )
         self.pending: dict[int, dict[str, object]] = {}

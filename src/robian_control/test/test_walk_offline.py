@@ -1,0 +1,20 @@
+"""Issue 9's main figure on the cores, without ROS: the default walk stands (real MuJoCo).
+
+The same data flow as `robian walk` (robian_control.walk_offline); about 20 s on one core.
+"""
+
+from __future__ import annotations
+
+from robian_control.walk_offline import run_offline_walk
+
+
+def test_default_walk_stands_the_whole_schedule_and_stops():
+    r = run_offline_walk()
+    assert r.duration_s >= 7.0 - 1e-6  # the whole schedule: stopping and standing included
+    assert r.fell_at_s is None, f"fell at {r.fell_at_s:.2f} s"
+    assert r.max_tilt_deg <= 30.0 and r.min_height_ratio >= 0.8
+    assert r.distance_m >= 1.0
+    assert r.final_speed_mps < 0.05
+    for j in ("rppp_slide_x", "rppp_slide_y", "rppp_slide_z"):
+        lo, hi = r.rppp_range[j]
+        assert -0.105 <= lo and hi <= 0.105  # strokes +/-0.10 m (servo overshoot < 5 mm)
