@@ -20,6 +20,14 @@ from robian_msgs_py.decoded import read_decoded
 
 #: A foot carrying more than this fraction of body weight is in stance.
 STANCE_LOAD_FRACTION = 0.1
+#: Issue 9: the filtered ZMP at least this far inside the supporting sole outline(s) [m].
+ZMP_MARGIN_M = 0.010
+#: Cut-off of the ZMP low-pass filter [Hz] (zmp_controller's default).
+ZMP_CUTOFF_HZ = 10.0
+#: The established cycles of the paper's schedule [s] (section II: 2.4-4.8 s).
+CYCLES_S = (2.4, 4.8)
+#: The walk, launching to the end of stopping [s] (stance knee flexion).
+WALK_S = (1.2, 6.0)
 
 
 @dataclass
@@ -43,6 +51,18 @@ class WalkSummary:
     rppp_range_m: dict[str, list[float]] = field(default_factory=dict)
     real_time_factor: float | None = None
     wall_time_s: float | None = None
+    #: share of the established cycles' ticks with the filtered ZMP >= ZMP_MARGIN_M inside
+    #: the outline of the loaded sole(s); over the whole walk (WALK_S) too
+    zmp_margin_share_cycles: float | None = None
+    zmp_margin_share_walk: float | None = None
+    #: largest |actuator torque| [N m] (leg joints) and its joint
+    peak_leg_torque_nm: dict[str, float] = field(default_factory=dict)
+    #: largest knee flexion of a loaded leg during the walk (WALK_S) [deg]
+    stance_knee_max_deg: float | None = None
+    #: executed sagittal laws against the human ones over the established cycles:
+    #: {"hip_pitch"|"knee_pitch"|"ankle_pitch": {"corr": mean r, "rms_deg": mean RMS}}
+    human_likeness: dict[str, dict[str, float]] = field(default_factory=dict)
+    stroke_clamps: int | None = None
     extras: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -74,6 +94,27 @@ class WalkSummary:
             out.append(f"leg tracking     RMS {self.leg_tracking_rms_deg:.2f} deg")
         for k, (lo, hi) in self.rppp_range_m.items():
             out.append(f"{k:<16} {lo:+.3f} .. {hi:+.3f}")
+        if self.stroke_clamps is not None:
+            out.append(f"stroke clamps    {self.stroke_clamps} control ticks")
+        if self.zmp_margin_share_cycles is not None:
+            out.append(
+                f"ZMP margin       >= {ZMP_MARGIN_M * 1e3:.0f} mm inside the sole(s): "
+                f"{100 * self.zmp_margin_share_cycles:.0f} % of the cycles, "
+                f"{100 * (self.zmp_margin_share_walk or 0):.0f} % of the walk"
+            )
+        if self.peak_leg_torque_nm:
+            j, v = max(self.peak_leg_torque_nm.items(), key=lambda kv: kv[1])
+            out.append(f"peak leg torque  {v:.1f} N m ({j})")
+        if self.stance_knee_max_deg is not None:
+            out.append(f"stance knee      max {self.stance_knee_max_deg:.1f} deg")
+        if self.human_likeness:
+            out.append(
+                "human-likeness   "
+                + ", ".join(
+                    f"{k.split('_')[0]} r={v['corr']:+.2f} ({v['rms_deg']:.0f} deg RMS)"
+                    for k, v in self.human_likeness.items()
+                )
+            )
         for k, v in self.extras.items():
             out.append(f"{k:<16} {v:.4g}")
         return out
@@ -129,6 +170,11 @@ def summarize(bag: Path, model_kind: str | None = None) -> WalkSummary:
         _foot_slip(s, model_kind, odom, js, msgs)
         _tracking(s, js, msgs.get(contract.LEG_COMMAND.name, []))
         _rppp_ranges(s, js)
+        _zmp_and_legs(s, model_kind, odom, js, msgs)
+    for d in msgs.get(contract.DIAGNOSTICS.name, []):
+        vals = cv.diagnostic_values(d).get("zmp_controller")
+        if vals and "stroke_clamps" in vals:
+            s.stroke_clamps = int(vals["stroke_clamps"])
     for d in msgs.get(contract.DIAGNOSTICS.name, []):
         vals = cv.diagnostic_values(d).get("sim_node")
         if vals and "real_time_factor" in vals:
@@ -208,3 +254,106 @@ def _rppp_ranges(s: WalkSummary, js: list) -> None:
             i = names.index(j)
             v = [m.position[i] for m in js]
             s.rppp_range_m[j] = [float(min(v)), float(max(v))]
+
+
+def _zmp_and_legs(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -> None:
+    """ZMP margin shares, peak leg torques, stance knee flexion and human-likeness.
+
+    The ZMP is the true one, from the recorded ground-on-foot wrenches at the sole sites
+    placed by /odom and the joint states (robian_control.zmp.zmp_from_feet, DESIGN 7),
+    low-passed like zmp_controller's (first order, ZMP_CUTOFF_HZ); its margin is the
+    signed distance to the convex hull of the loaded soles' outlines (rectangles of the
+    model's foot length and width), so a foot tipping onto its edge scores ~0.
+    """
+    import mujoco
+
+    from robian_control.zmp import FootWrench, LowPass, convex_hull, support_margin, zmp_from_feet
+    from robian_sim import models
+
+    m = models.build_model(kind)
+    d = mujoco.MjData(m)
+    g = models.leg_geometry()
+    hl, hw = g["foot_length"] / 2, g["foot_width"] / 2
+    corners = np.array([[hl, hw, 0], [hl, -hw, 0], [-hl, -hw, 0], [-hl, hw, 0]])
+    names = list(js[0].name)
+    qadr = [m.jnt_qposadr[m.joint(n).id] for n in names]
+    free = m.jnt_qposadr[m.body_jntadr[m.body("pelvis").id]]
+    sites = {side: m.site(f"{side}_foot_sole").id for side in contract.SIDES}
+    weight = float(np.sum(m.body_mass)) * 9.81
+    topics = {"left": contract.FOOT_CONTACT_LEFT.name, "right": contract.FOOT_CONTACT_RIGHT.name}
+    wr = {side: [cv.wrench_array(w) for w in msgs.get(t, [])] for side, t in topics.items()}
+    n = min(len(odom), len(js), len(wr["left"]), len(wr["right"]))
+    if n < 2:
+        return
+    t = np.array([cv.time_to_ns(js[k].header.stamp) * 1e-9 for k in range(n)])
+    lp = LowPass(ZMP_CUTOFF_HZ, float(np.median(np.diff(t))))
+    margin = np.full(n, np.nan)
+    knee = {side: names.index(f"{side}_knee_pitch") for side in contract.SIDES}
+    knee_max = -np.inf
+    for k in range(n):
+        p, q, _, _ = cv.odometry_arrays(odom[k])
+        d.qpos[free : free + 3] = p
+        d.qpos[free + 3 : free + 7] = q
+        d.qpos[qadr] = js[k].position
+        mujoco.mj_kinematics(m, d)
+        feet, pts = {}, []
+        for side, sid in sites.items():
+            pos, rot = d.site_xpos[sid].copy(), d.site_xmat[sid].reshape(3, 3).copy()
+            feet[side] = FootWrench(pos, rot, wr[side][k])
+            if wr[side][k][2] > STANCE_LOAD_FRACTION * weight:
+                pts += [(pos + rot @ c)[:2] for c in corners]
+                if WALK_S[0] <= t[k] <= WALK_S[1]:
+                    knee_max = max(knee_max, float(js[k].position[knee[side]]))
+        zmp, _ = zmp_from_feet(feet, z=0.0)
+        zf = lp(zmp) if zmp is not None else lp.y
+        if zf is not None and len(pts) >= 3:
+            margin[k] = support_margin(np.asarray(zf)[:2], convex_hull(np.array(pts)))
+    for attr, (a, b) in (("zmp_margin_share_cycles", CYCLES_S), ("zmp_margin_share_walk", WALK_S)):
+        w = (t >= a) & (t < b)
+        if w.any():
+            ok = np.nan_to_num(margin[w], nan=-1.0) >= ZMP_MARGIN_M  # no ZMP: not inside
+            setattr(s, attr, float(np.mean(ok)))
+    if np.isfinite(knee_max):
+        s.stance_knee_max_deg = math.degrees(knee_max)
+    legs = [names.index(j) for j in contract.LEG_JOINTS]
+    eff = np.array([np.asarray(js[k].effort)[legs] for k in range(n) if len(js[k].effort)])
+    if len(eff):
+        peak = np.abs(eff).max(axis=0)
+        s.peak_leg_torque_nm = {
+            j: float(v) for j, v in zip(contract.LEG_JOINTS, peak, strict=True)
+        }
+    _human_likeness(s, t, np.array([js[k].position for k in range(n)]), names)
+
+
+def _human_likeness(s: WalkSummary, t: np.ndarray, q: np.ndarray, names: list[str]) -> None:
+    """Correlation and RMS difference of the executed sagittal laws with the normative
+    human laws (robian_sim.gait), per established cycle and leg, averaged."""
+    try:
+        from robian_sim.gait import load_gait
+
+        gait = load_gait("normative")
+    except Exception:  # noqa: BLE001 - no gait laws, no human-likeness figure
+        return
+    gn = list(gait.joint_names)
+    period = float(gait.period)
+    out: dict[str, dict[str, list[float]]] = {}
+    c = CYCLES_S[0]
+    while c + period <= CYCLES_S[1] + 1e-9:
+        w = (t >= c) & (t < c + period)
+        if w.sum() < 10:
+            break
+        qh = np.array([np.asarray(gait.evaluate(float(x))[0]) for x in t[w]])
+        for side in contract.SIDES:
+            for j in ("hip_pitch", "knee_pitch", "ankle_pitch"):
+                a = q[w, names.index(f"{side}_{j}")]
+                b = qh[:, gn.index(f"{side}_{j}")]
+                r = float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else 0.0
+                e = math.degrees(float(np.sqrt(np.mean((a - b) ** 2))))
+                out.setdefault(j, {"corr": [], "rms_deg": []})
+                out[j]["corr"].append(r)
+                out[j]["rms_deg"].append(e)
+        c += period
+    s.human_likeness = {
+        j: {"corr": float(np.mean(v["corr"])), "rms_deg": float(np.mean(v["rms_deg"]))}
+        for j, v in out.items()
+    }
