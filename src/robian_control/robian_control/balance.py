@@ -558,6 +558,7 @@ def controller_for(
     ankle_dcm: float = DEFAULT_ANKLE_DCM,
     pelvis_attitude: float = DEFAULT_PELVIS_ATTITUDE,
     ref_follows_feet: bool = True,
+    legs_extra: dict | None = None,
 ) -> BalanceController:
     """The BalanceController of robian16 as zmp_controller runs it (one place for both the
     node and robian_control.walk_offline).
@@ -565,8 +566,8 @@ def controller_for(
     params: loaded parameter file (robian_sim.params.load_params); pattern: a
     RetargetedPattern; dt: control period [s]; enabled: ZMP control on; ankle_dcm: DCM
     ankle strategy gain [-] (0, or ZMP control off: no leg strategy at all, the moving
-    masses alone); pelvis_attitude: stance-hip pelvis attitude share [-]; the others as
-    BalanceController.
+    masses alone); pelvis_attitude: stance-hip pelvis attitude share [-]; legs_extra: other
+    LegStrategyGains fields; the others as BalanceController.
     """
     from robian_sim import models
     from robian_sim.params import rppp_params
@@ -580,6 +581,7 @@ def controller_for(
             pelvis_attitude=pelvis_attitude,
             servo_kp=float(params["joint_control"]["leg_kp"]),
             mass=float(params["body"]["mass"]),
+            **(legs_extra or {}),
         )
     return BalanceController(
         kinematics,

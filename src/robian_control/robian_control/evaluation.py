@@ -256,6 +256,46 @@ def _rppp_ranges(s: WalkSummary, js: list) -> None:
             s.rppp_range_m[j] = [float(min(v)), float(max(v))]
 
 
+def sole_outline() -> np.ndarray:
+    """Corners (4, 3) [m] of robian16's sole outline in the sole-site frame (leg_geometry)."""
+    from robian_sim import models
+
+    g = models.leg_geometry()
+    hl, hw = g["foot_length"] / 2, g["foot_width"] / 2
+    return np.array([[hl, hw, 0], [hl, -hw, 0], [-hl, -hw, 0], [-hl, hw, 0]])
+
+
+def sole_margin(feet: dict, weight: float, outline: np.ndarray, lowpass) -> float:
+    """Margin [m] of the low-passed ZMP inside the loaded soles' outline hull at one tick.
+
+    feet: {side: robian_control.zmp.FootWrench} at the sole sites (world frame); weight:
+    body weight [N] (a sole carrying more than STANCE_LOAD_FRACTION of it is loaded);
+    outline: sole_outline(); lowpass: a robian_control.zmp.LowPass fed once per tick.
+    NaN when there is no ZMP (in the air) or no loaded sole.
+    """
+    from robian_control.zmp import convex_hull, support_margin, zmp_from_feet
+
+    pts = [
+        (f.position + f.rotation @ c)[:2]
+        for f in feet.values()
+        if f.wrench[2] > STANCE_LOAD_FRACTION * weight
+        for c in outline
+    ]
+    zmp, _ = zmp_from_feet(feet, z=0.0)
+    zf = lowpass(zmp) if zmp is not None else lowpass.y
+    if zf is None or len(pts) < 3:
+        return float("nan")
+    return float(support_margin(np.asarray(zf)[:2], convex_hull(np.array(pts))))
+
+
+def margin_share(t: np.ndarray, margin: np.ndarray, window: tuple[float, float]) -> float | None:
+    """Share of the ticks in window [s] with margin >= ZMP_MARGIN_M (NaN counts as outside)."""
+    w = (t >= window[0]) & (t < window[1])
+    if not w.any():
+        return None
+    return float(np.mean(np.nan_to_num(margin[w], nan=-1.0) >= ZMP_MARGIN_M))
+
+
 def _zmp_and_legs(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -> None:
     """ZMP margin shares, peak leg torques, stance knee flexion and human-likeness.
 
@@ -267,14 +307,12 @@ def _zmp_and_legs(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -
     """
     import mujoco
 
-    from robian_control.zmp import FootWrench, LowPass, convex_hull, support_margin, zmp_from_feet
+    from robian_control.zmp import FootWrench, LowPass
     from robian_sim import models
 
     m = models.build_model(kind)
     d = mujoco.MjData(m)
-    g = models.leg_geometry()
-    hl, hw = g["foot_length"] / 2, g["foot_width"] / 2
-    corners = np.array([[hl, hw, 0], [hl, -hw, 0], [-hl, -hw, 0], [-hl, hw, 0]])
+    outline = sole_outline()
     names = list(js[0].name)
     qadr = [m.jnt_qposadr[m.joint(n).id] for n in names]
     free = m.jnt_qposadr[m.body_jntadr[m.body("pelvis").id]]
@@ -296,23 +334,15 @@ def _zmp_and_legs(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -
         d.qpos[free + 3 : free + 7] = q
         d.qpos[qadr] = js[k].position
         mujoco.mj_kinematics(m, d)
-        feet, pts = {}, []
+        feet = {}
         for side, sid in sites.items():
             pos, rot = d.site_xpos[sid].copy(), d.site_xmat[sid].reshape(3, 3).copy()
             feet[side] = FootWrench(pos, rot, wr[side][k])
-            if wr[side][k][2] > STANCE_LOAD_FRACTION * weight:
-                pts += [(pos + rot @ c)[:2] for c in corners]
-                if WALK_S[0] <= t[k] <= WALK_S[1]:
-                    knee_max = max(knee_max, float(js[k].position[knee[side]]))
-        zmp, _ = zmp_from_feet(feet, z=0.0)
-        zf = lp(zmp) if zmp is not None else lp.y
-        if zf is not None and len(pts) >= 3:
-            margin[k] = support_margin(np.asarray(zf)[:2], convex_hull(np.array(pts)))
-    for attr, (a, b) in (("zmp_margin_share_cycles", CYCLES_S), ("zmp_margin_share_walk", WALK_S)):
-        w = (t >= a) & (t < b)
-        if w.any():
-            ok = np.nan_to_num(margin[w], nan=-1.0) >= ZMP_MARGIN_M  # no ZMP: not inside
-            setattr(s, attr, float(np.mean(ok)))
+            if wr[side][k][2] > STANCE_LOAD_FRACTION * weight and WALK_S[0] <= t[k] <= WALK_S[1]:
+                knee_max = max(knee_max, float(js[k].position[knee[side]]))
+        margin[k] = sole_margin(feet, weight, outline, lp)
+    s.zmp_margin_share_cycles = margin_share(t, margin, CYCLES_S)
+    s.zmp_margin_share_walk = margin_share(t, margin, WALK_S)
     if np.isfinite(knee_max):
         s.stance_knee_max_deg = math.degrees(knee_max)
     legs = [names.index(j) for j in contract.LEG_JOINTS]

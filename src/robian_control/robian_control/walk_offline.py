@@ -25,6 +25,7 @@ class OfflineWalk:
     of its standing height (None: no fall); max_tilt_deg; min_height_ratio; distance_m:
     base x travelled; final_speed_mps: mean horizontal base speed over the last 0.5 s;
     clamped_ticks: control ticks with a slider command limited by its stroke;
+    zmp_margin_share_cycles / _walk: robian_control.evaluation's ZMP margin shares;
     rppp_range: {joint: (min, max)} of the executed RPPP positions [m|rad].
     """
 
@@ -35,7 +36,11 @@ class OfflineWalk:
     distance_m: float
     final_speed_mps: float
     clamped_ticks: int
+    zmp_margin_share_cycles: float | None = None
+    zmp_margin_share_walk: float | None = None
     rppp_range: dict[str, tuple[float, float]] = field(default_factory=dict)
+    #: (N, 2): time [s], ZMP margin [m] (NaN: no ZMP or no loaded sole) per tick
+    margins: np.ndarray | None = None
 
 
 def run_offline_walk(
@@ -45,12 +50,16 @@ def run_offline_walk(
     duration: float | None = None,
     params: dict | None = None,
     gait_source: str = "normative",
+    leg_laws=None,
+    controller: dict | None = None,
 ) -> OfflineWalk:
     """Walk robian16 through the schedule (or duration [s]) and return its figures.
 
     pattern: "retargeted" | "human" (gait_player's); zmp: ZMP control on; ankle: the leg
     strategy of zmp_controller (DCM ankle + pelvis attitude) on; params: a loaded
-    parameter file (None: the shipped one); gait_source: "normative" or a marker file.
+    parameter file (None: the shipped one); gait_source: "normative" or a marker file;
+    leg_laws: a RetargetedPattern replacing the default one (tuning); controller: keyword
+    overrides of robian_control.balance.controller_for.
     """
     from robian_control.balance import controller_for
     from robian_control.player import GaitPlayer
@@ -64,6 +73,8 @@ def run_offline_walk(
     sim, _ = build_simulation("robian16", params=params)
     sim.reset_standing()
     player = GaitPlayer("robian16", pattern, gait_source)
+    if leg_laws is not None:
+        player.leg_laws = leg_laws
     upper = load_gait(gait_source)
     ui = [list(upper.joint_names).index(n) for n in contract.UPPER_JOINTS]
     gse = Gse(rppp_params(params), GseConfig(dt=dt), np.zeros(4), static_start=True)
@@ -72,9 +83,26 @@ def run_offline_walk(
         from robian_control.pattern import retarget
 
         laws = retarget(load_gait(gait_source))
-    ctrl = controller_for(params, laws, dt=dt, enabled=zmp, ankle_dcm=1.0 if ankle else 0.0)
+    kw = {"enabled": zmp, "ankle_dcm": 1.0 if ankle else 0.0, **(controller or {})}
+    ctrl = controller_for(params, laws, dt=dt, **kw)
     t_end = player.duration if duration is None else float(duration)
     n = int(round(t_end / dt))
+    from robian_control.evaluation import (
+        CYCLES_S,
+        WALK_S,
+        ZMP_CUTOFF_HZ,
+        margin_share,
+        sole_margin,
+        sole_outline,
+    )
+    from robian_control.zmp import FootWrench, LowPass
+
+    m, d = sim.model, sim.data
+    sites = {s: m.site(f"{s}_foot_sole").id for s in contract.SIDES}
+    weight = float(np.sum(m.body_mass)) * 9.81
+    outline = sole_outline()
+    lp = LowPass(ZMP_CUTOFF_HZ, dt)
+    margins: list[float] = []
     h0 = x0 = 0.0
     g_last = None
     fell = None
@@ -93,6 +121,13 @@ def run_offline_walk(
         if fell is None and (tilt > np.radians(30.0) or ratio < 0.8):
             fell = t
         vel.append((t, float(np.linalg.norm(o.base_linvel[:2]))))
+        feet = {
+            s: FootWrench(
+                d.site_xpos[i].copy(), d.site_xmat[i].reshape(3, 3).copy(), o.foot_wrench[s]
+            )
+            for s, i in sites.items()
+        }
+        margins.append(sole_margin(feet, weight, outline, lp))
         if k == n or (fell is not None and t - fell > 0.3):
             break
         q, qd, qdd = (np.asarray(a) for a in upper.evaluate(t))
@@ -129,6 +164,9 @@ def run_offline_walk(
         distance_m=float(o.base_pos[0]) - x0,
         final_speed_mps=float(v[last, 1].mean()),
         clamped_ticks=ctrl.clamp_count,
+        zmp_margin_share_cycles=margin_share(v[:, 0], np.array(margins), CYCLES_S),
+        zmp_margin_share_walk=margin_share(v[:, 0], np.array(margins), WALK_S),
+        margins=np.column_stack([v[:, 0], margins]),
         rppp_range={
             j: (float(r[:, i].min()), float(r[:, i].max()))
             for i, j in enumerate(contract.RPPP_JOINTS)

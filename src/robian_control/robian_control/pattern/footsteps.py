@@ -72,7 +72,7 @@ class WalkParams:
     lift_exponents: tuple[float, float] = (3.0, 5.0)
     zmp_roll: float = 0.015
     first_swing: str = "right"
-    swing_forward_share: float = 0.8
+    swing_forward_share: float = 0.9
 
 
 #: The human-like variant of the pattern (issue 8's human-likeness): heel rise to 45 deg
