@@ -545,6 +545,8 @@ class PatternReference:
 DEFAULT_ODOMETRY = "anchored"
 DEFAULT_ANKLE_DCM = 1.0
 DEFAULT_PELVIS_ATTITUDE = 0.8
+#: [m] inside the strokes (measured: 10 mm keeps the executed masses within +/-0.10 m)
+DEFAULT_STROKE_MARGIN = 0.01
 
 
 def controller_for(
@@ -559,6 +561,7 @@ def controller_for(
     pelvis_attitude: float = DEFAULT_PELVIS_ATTITUDE,
     ref_follows_feet: bool = True,
     legs_extra: dict | None = None,
+    stroke_margin: float = DEFAULT_STROKE_MARGIN,
 ) -> BalanceController:
     """The BalanceController of robian16 as zmp_controller runs it (one place for both the
     node and robian_control.walk_offline).
@@ -567,12 +570,16 @@ def controller_for(
     RetargetedPattern; dt: control period [s]; enabled: ZMP control on; ankle_dcm: DCM
     ankle strategy gain [-] (0, or ZMP control off: no leg strategy at all, the moving
     masses alone); pelvis_attitude: stance-hip pelvis attitude share [-]; legs_extra: other
-    LegStrategyGains fields; the others as BalanceController.
+    LegStrategyGains fields; stroke_margin: the slider commands are limited this far [m]
+    inside the strokes (the joint ranges are the strokes; MuJoCo's soft limit lets a mass
+    that hits the end at speed overshoot by a few mm; ZMP control off: none); the others as
+    BalanceController.
     """
     from robian_sim import models
     from robian_sim.params import rppp_params
 
     rp = rppp_params(params)
+    margin = stroke_margin if enabled else 0.0  # ZMP control off: the GSE laws unchanged
     kinematics = FootKinematics(models.build_model("robian16", params=params))
     legs = None
     if enabled and ankle_dcm > 0:
@@ -587,9 +594,9 @@ def controller_for(
         kinematics,
         PatternReference(pattern, kinematics.sole_from_ankle),
         strokes={
-            "rppp_slide_x": rp.stroke_x,
-            "rppp_slide_y": rp.stroke_y,
-            "rppp_slide_z": rp.stroke_z,
+            "rppp_slide_x": rp.stroke_x - margin,
+            "rppp_slide_y": rp.stroke_y - margin,
+            "rppp_slide_z": rp.stroke_z - margin,
         },
         dt=dt,
         cutoff_hz=cutoff_hz,

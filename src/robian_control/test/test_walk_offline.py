@@ -20,4 +20,4 @@ def test_default_walk_stands_the_whole_schedule_and_stops():
     assert r.zmp_margin_share_cycles >= 0.8
     for j in ("rppp_slide_x", "rppp_slide_y", "rppp_slide_z"):
         lo, hi = r.rppp_range[j]
-        assert -0.105 <= lo and hi <= 0.105  # strokes +/-0.10 m (servo overshoot < 5 mm)
+        assert -0.100 <= lo and hi <= 0.100  # the strokes, +/-0.10 m
