@@ -41,8 +41,8 @@ rppp_actuators:
 # linear spring-damper in the normal direction. The mapping of stiffness and damping
 # to MuJoCo's mass-normalised solref/solimp is robian_sim.models.contact.contact_solref.
 contact:
-  stiffness: 20000.0  # [N/m] per contact point (25 kg on 24 points: 0.51 mm static sinkage)
-  damping: 200.0      # [N s/m] per contact point
+  stiffness: 50000.0  # [N/m] per contact point (25 kg on 24 points: 0.20 mm static sinkage)
+  damping: 600.0      # [N s/m] per contact point
   friction: 0.9       # sliding friction coefficient (<= 1; rubber sole on a hard floor)
   impedance: 0.5      # MuJoCo solimp d (constant); 0.9 made the feet bounce (contact_solref)
   impratio: 10.0      # MuJoCo frictional-to-normal impedance ratio (less tangential creep)
@@ -52,6 +52,15 @@ contact:
 feet:
   toe_stiffness: 40.0  # [N m/rad] (forefoot bending spring, design choice)
   toe_damping: 0.5     # [N m s/rad]
+
+# robian16's feet (not human25's, which keep the anthropometric foot above). Robian II is
+# a robot: a sole plate as wide as DESIGN 7.1's prototype foot that walked (0.16 x 0.08 m;
+# de Leva's foot length, 0.16 m at 1.10 m, is kept) instead of the human's 0.055 H
+# (0.0605 m), which widens the lateral ZMP margin from +/-20 to +/-30 mm; rigid (no
+# loaded toe: the heel-rise + toe-spring launch tipped the robot in experiments).
+robot_foot:
+  width_ratio: 0.5  # sole width / foot length [-] (0.08 / 0.16, DESIGN 7.1)
+  rigid: 1          # 1: all 4 x 3 contact points on the foot plate; 0: sprung toe row
 
 # Joint PD gains tau = Kp (q_d - q) + Kv (qd_d - qd), realised by MuJoCo position
 # actuators. Values hold for the body section above; a model of another mass m and
