@@ -138,8 +138,8 @@ def _stance_knee_deg(pattern) -> float:
 
 
 def test_humanlike_variant_keeps_the_stance_knee_within_35_deg(gait, model):
-    # Issue 8's 35 deg: met by the human-like variant (heel rise, toe-up landing), which
-    # does not walk on robian16 (measured); the walking default needs about 48 deg.
+    # Issue 8's 35 deg holds for the more human-like variant too (45 deg heel rise, 10 deg
+    # toe-up landing), which does not walk on robian16 (measured).
     from robian_control.pattern import HUMANLIKE
     from robian_control.pattern.retarget import params_from_gait
     from robian_control.pattern.wholebody import MujocoCoM
@@ -155,7 +155,7 @@ def test_humanlike_variant_keeps_the_stance_knee_within_35_deg(gait, model):
 
 
 def test_stance_knee_and_varying_height(pattern):
-    assert _stance_knee_deg(pattern) <= math.degrees(pattern.options.knee_max) <= 50.0
+    assert _stance_knee_deg(pattern) <= 35.0  # issue 8
     # human-like: the CoM height varies with the gait (not a crouched constant)
     z = pattern.com_plan[(pattern.t >= 2.4) & (pattern.t <= 4.8), 2]
     assert np.ptp(z) > 0.01
@@ -229,8 +229,7 @@ def test_human_likeness_reported_per_cycle(pattern, gait):
         for c in ("cycle1", "cycle2"):
             # the sagittal hip law keeps the human's shape
             assert hl[f"{c}/{side}_hip_pitch"]["corr"] > 0.7
-            # flat feet and a crouch: the knee law keeps little of the human's shape
-            assert hl[f"{c}/{side}_knee_pitch"]["corr"] > 0.0
+            assert hl[f"{c}/{side}_knee_pitch"]["corr"] > 0.4
             assert all(np.isfinite(v["rms_deg"]) for v in hl.values())
 
 
@@ -291,7 +290,12 @@ def test_timing_and_steps_come_from_the_human_laws(model):
     from robian_control.pattern.wholebody import MujocoCoM
 
     slow = load_gait("normative", model="robian16", period=1.4)
-    p = retarget(gait=slow, com_model=MujocoCoM(model, LEG_JOINTS), start_posture=None)
+    p = retarget(
+        gait=slow,
+        com_model=MujocoCoM(model, LEG_JOINTS),
+        start_posture=None,
+        options=PlanOptions(knee_max=math.radians(40.0)),  # 35.3 deg at 0.7 s steps
+    )
     assert p.params.step_time == pytest.approx(0.7)
     assert [name for name, _, _ in p.stages] == [st.name for st in slow.stages]
     assert p.stages[2][1] == pytest.approx(slow.cycle_start)

@@ -61,12 +61,12 @@ class WalkParams:
     first_step_length: float = 0.125
     n_steps: int = 4
     # The defaults below are the walkable ones (measured on robian16 with the robot foot,
-    # ZMP control and the DCM ankle strategy: the whole schedule stands); HUMANLIKE keeps
-    # the human's heel rise and toe-up landing, which fell at lift-off/landing.
+    # ZMP control and the leg strategy: the whole schedule stands, stance knee 33 deg);
+    # HUMANLIKE keeps more of the human's heel rise and toe-up landing, which fell.
     step_width: float | None = 0.10
     clearance: float = 0.05
-    toe_off_pitch: float = 0.0
-    heel_strike_pitch: float = 0.0
+    toe_off_pitch: float = math.radians(20.0)
+    heel_strike_pitch: float = math.radians(5.0)
     pre_swing: float = 0.08
     toe_off_window: float = 0.4
     lift_exponents: tuple[float, float] = (3.0, 5.0)

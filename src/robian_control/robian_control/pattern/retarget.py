@@ -61,9 +61,8 @@ class PlanOptions:
     dt: plan sample time [s] (Kajita ICRA 2003 used 5 ms); knee_min: least knee
     flexion of either leg [rad] (keeps the IK away from the straight-knee
     singularity; human mid-stance knee flexion is about 5-10 deg, Perry & Burnfield
-    2010, ch. 9); knee_max: largest stance knee flexion allowed [rad] (issue 8 asks 35 deg;
-    the walkable default pattern, 0.25 m steps with flat feet, needs 48 deg, so 50 --
-    HUMANLIKE walk parameters plan within 35 deg but do not walk);
+    2010, ch. 9); knee_max: largest stance knee flexion allowed [rad] (issue 8: 35 deg; the
+    default pattern's 20 deg heel rise keeps it at 33 deg, flat feet needed 48);
     height_knot: knot spacing [s] of the pelvis-height spline; height_acc: bound on
     its vertical acceleration [m/s^2] (limits the coupling into the cart-table ZMP;
     the human CoM's vertical acceleration stays within about +/-0.3 g in walking,
@@ -80,7 +79,7 @@ class PlanOptions:
 
     dt: float = 0.005
     knee_min: float = math.radians(10.0)
-    knee_max: float = math.radians(50.0)
+    knee_max: float = math.radians(35.0)
     height_knot: float = 0.05
     height_acc: float = 2.0
     zmp_margin: float = 0.020
@@ -216,7 +215,7 @@ def params_from_gait(gait: Any, geom: LegGeometry, base: WalkParams | None = Non
     on Robian's legs (~0.43 m) is longer than the legs reach with the stance knee at
     most 35 deg (max_step_length, ~0.31 m), so the cap is DESIGN 7.1's 0.25 m, which
     walked; toe_off_pitch and heel_strike_pitch likewise (the human's ~69 deg heel-up
-    and ~20 deg toe-up are capped at base's: 0 by default, flat feet, as the heel rise
+    and ~20 deg toe-up are capped at base's: 20 and 5 deg by default, as more heel rise
     tipped robian16 at lift-off; footsteps.HUMANLIKE has 45 and 10 deg). The double
     support stays at DESIGN 7.1's 20 % per step (the laws do not say when a foot is
     loaded), the clearance at base's 5 cm (the human swing ankle rises higher, ~0.12 m
