@@ -30,8 +30,10 @@ def test_margin_is_the_distance_to_the_robot_sole_outline():
     m = sole_margin(feet, w, outline, LowPass(1e6, 1e-3))
     assert m == pytest.approx(min(g["foot_length"] / 2, 0.05 + g["foot_width"] / 2), abs=1e-6)
     # a foot carrying under 10 % of the weight does not support: ZMP outside the other sole
-    feet = {"left": _foot(0.0, 0.05, 0.05 * w), "right": _foot(0.0, -0.05, 0.95 * w)}
-    assert sole_margin(feet, w, outline, LowPass(1e6, 1e-3)) < 0.01
+    feet = {"left": _foot(0.0, 0.4, 0.08 * w), "right": _foot(0.0, -0.05, 0.92 * w)}
+    m = sole_margin(feet, w, outline, LowPass(1e6, 1e-3))  # ZMP y = -0.014 m
+    assert m == pytest.approx(-0.05 + g["foot_width"] / 2 + 0.014, abs=1e-6)  # 4 mm
+    assert m < 0.01
     # no load at all: no margin, and it counts as outside in the share
     feet = {"left": _foot(0.0, 0.05, 0.0), "right": _foot(0.0, -0.05, 0.0)}
     assert np.isnan(sole_margin(feet, w, outline, LowPass(10.0, 2e-3)))
