@@ -4,6 +4,17 @@ Starts the graph as separate processes over real DDS (recorder, sim_node,
 gait_player and, for Robian, gse_node and zmp_controller), lets the simulator
 wait for discovery, shows progress, and prints the run's honest summary from
 the bag once the recorder has closed it.
+
+The robot (`--robot`, DESIGN section 3 "Hardware in the loop"):
+- `sim` (default): sim_node is started;
+- `replay:BAG`: the robot topics of a recorded run (what hardware has: no /odom)
+  are played as the robot, passive (in lockstep tick by tick, waiting for the
+  controllers' commands of each tick, so the controllers see the recorded inputs);
+- `external`: no robot is started; the controllers and the recorder run
+  against whatever robot node is on the graph (a driver). The run ends when
+  the robot publishes done/aborted on /robian/run_state, after `--duration` s
+  of robot time (then "done" is published here), or when the robot has been
+  silent for `--robot-timeout` s (then "aborted").
 """
 
 from __future__ import annotations
@@ -21,6 +32,31 @@ from robian_msgs_py.launch import LaunchError, NodeProcess, find_executable, ros
 
 SCENARIOS = ("robian", "human")
 
+#: What a replayed bag plays as the robot: what hardware publishes (no /odom, no
+#: commands, no run_state: the controllers answer and this orchestrator ends the run).
+REPLAY_TOPICS = (
+    contract.CLOCK,
+    contract.JOINT_STATES,
+    contract.IMU,
+    contract.FOOT_CONTACT_LEFT,
+    contract.FOOT_CONTACT_RIGHT,
+    contract.TORSO_WRENCH,
+    contract.TORSO_WRENCH_IN_WALK,
+    contract.ROBOT_DESCRIPTION,
+)
+
+
+def parse_robot(text: str) -> tuple[str, Path | None]:
+    """`sim` | `external` | `replay:BAG` -> (kind, bag or None); CliError otherwise."""
+    if text in ("sim", "external"):
+        return text, None
+    if text.startswith("replay:") and text[len("replay:") :]:
+        bag = Path(text[len("replay:") :])
+        if not bag.exists():
+            raise CliError(f"--robot {text}: no bag at {str(bag)!r}")
+        return "replay", bag
+    raise CliError(f"--robot {text!r}: allowed sim, external, replay:BAG")
+
 
 def _default_out(scenario: str) -> Path:
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -34,6 +70,12 @@ class Progress:
         self.total_s = total_s
         self.sim_t = 0.0
         self.rtf = 0.0
+        self.final_state: str | None = None  # run_state done|aborted seen on the graph
+        self.first_stamp: int | None = None  # robot time of the first /joint_states [ns]
+        self.last_stamp = 0
+        self.last_state_wall: float | None = None
+        self._to_publish: list[str] = []
+        self._published = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._tty = sys.stderr.isatty()
@@ -64,11 +106,33 @@ class Progress:
             on_diag,
             contract.DIAGNOSTICS.qos.to_rclpy(),
         )
+
+        def on_run_state(msg) -> None:
+            if msg.data in contract.RUN_STATE_FINAL:
+                self.final_state = msg.data
+
+        def on_state(msg) -> None:
+            stamp = cv.time_to_ns(msg.header.stamp)
+            if self.first_stamp is None:
+                self.first_stamp = stamp
+            self.last_stamp = stamp
+            self.last_state_wall = time.monotonic()
+            if not self.rtf:  # no sim_node diagnostics (external or replayed robot)
+                self.sim_t = (stamp - self.first_stamp) * 1e-9
+
+        for t, cb in ((contract.RUN_STATE, on_run_state), (contract.JOINT_STATES, on_state)):
+            node.create_subscription(t.msg_class, t.name, cb, t.qos.to_rclpy())
+        from robian_msgs_py.publishing import create_contract_publisher, publish_reliably
+
+        run_state = create_contract_publisher(node, contract.RUN_STATE)
         ex = SingleThreadedExecutor(context=context)
         ex.add_node(node)
         last = 0.0
         while not self._stop.is_set():
-            ex.spin_once(timeout_sec=0.1)
+            ex.spin_once(timeout_sec=0.05)
+            while self._to_publish:
+                publish_reliably(run_state, cv.string_msg(self._to_publish.pop(0)))
+                self._published.set()
             now = time.monotonic()
             if now - last >= (0.2 if self._tty else 2.0) and self.sim_t > 0:
                 last = now
@@ -89,6 +153,20 @@ class Progress:
         ex.shutdown()
         rclpy.shutdown(context=context)
 
+    def robot_time_s(self) -> float:
+        """Robot time [s] from the first /joint_states seen to the last."""
+        return 0.0 if self.first_stamp is None else (self.last_stamp - self.first_stamp) * 1e-9
+
+    def silent_s(self) -> float:
+        """Wall time [s] since the last /joint_states (0 before the first)."""
+        return 0.0 if self.last_state_wall is None else time.monotonic() - self.last_state_wall
+
+    def publish_run_state(self, state: str, timeout_s: float = 5.0) -> None:
+        """Publish running | done | aborted on /robian/run_state (the orchestrator's word)."""
+        self._published.clear()
+        self._to_publish.append(state)
+        self._published.wait(timeout_s)
+
     def stop(self) -> None:
         """Stop listening."""
         self._stop.set()
@@ -99,7 +177,8 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     """The (name, argv) of every node process of the scenario, recorder first."""
     model = "robian16" if args.scenario == "robian" else "human25"
     rate = float(args.rate)
-    common = {"use_sim_time": True}
+    robot, bag = parse_robot(getattr(args, "robot", "sim"))
+    common = {"use_sim_time": True, "clock_mode": args.clock}
     sim_params = {
         "model": model,
         "clock_mode": args.clock,
@@ -109,6 +188,8 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     }
     if args.duration:
         sim_params["duration"] = float(args.duration)
+    if getattr(args, "lockstep_timeout", None):
+        sim_params["lockstep_timeout"] = float(args.lockstep_timeout)
     subscribers = 2  # the recorder and gait_player listen to /joint_states
     nodes: list[tuple[str, list[str]]] = []
     rec = find_executable("robian_msgs_py", "recorder")
@@ -159,10 +240,30 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         + [f"{c.CLOCK.name}:1", f"{c.ODOM.name}:1"]
         + ([f"{c.TORSO_WRENCH_IN_WALK.name}:1"] if model == "human25" else [])
     )
-    nodes.append(
-        ("sim_node", [str(find_executable("robian_sim", "sim_node")), *ros_args(sim_params)])
-    )
+    if robot == "sim":
+        sim = find_executable("robian_sim", "sim_node")
+        nodes.append(("sim_node", [str(sim), *ros_args(sim_params)]))
+    elif robot == "replay":
+        nodes.append(("robot", replay_command(bag, model, args.clock, subscribers)))
     return nodes
+
+
+def replay_command(bag: Path, model: str, clock: str, readers: int) -> list[str]:
+    """`robian bag play` of bag's robot topics as the robot (lockstep: tick by tick)."""
+    c = contract
+    cmds = [c.LEG_COMMAND.name] + [
+        c.RPPP_COMMAND.name if model == "robian16" else c.UPPER_COMMAND.name
+    ]
+    robian = [
+        sys.executable,
+        "-c",
+        "import sys; from robian_msgs_py.cli import main; sys.exit(main())",
+    ]
+    cmd = [*robian, "bag", "play", str(bag), "--topics", *[t.name for t in REPLAY_TOPICS]]
+    cmd += ["--wait-matched", "1"]
+    if clock == "lockstep":
+        cmd += ["--lockstep", "--trigger", c.JOINT_STATES.name, "--wait-for", *cmds]
+    return cmd
 
 
 def main(argv: list[str], prog: str = "robian walk") -> int:
@@ -183,7 +284,29 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     p.add_argument("--dt", type=float, default=contract.PHYSICS_DT, help="physics step [s]")
     p.add_argument("--out", type=Path, default=None, help="bag directory")
     p.add_argument("--json", type=Path, default=None, help="write the summary as JSON here")
+    p.add_argument(
+        "--robot",
+        default="sim",
+        metavar="sim|replay:BAG|external",
+        help="the robot: sim_node (default), a bag's robot topics played as the robot, "
+        "or none started (a driver already on the graph)",
+    )
+    p.add_argument(
+        "--lockstep-timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help=f"sim_node's wait for a tick's commands (default {contract.LOCKSTEP_TIMEOUT_S} s)",
+    )
+    p.add_argument(
+        "--robot-timeout",
+        type=float,
+        default=5.0,
+        metavar="S",
+        help="external robot: abort after this long [s wall] without /joint_states",
+    )
     args = p.parse_args(argv)
+    robot, _ = parse_robot(args.robot)
     out = args.out or _default_out(args.scenario)
     if out.exists():
         raise CliError(f"output directory {str(out)!r} exists already")
@@ -199,7 +322,7 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     total = args.duration or float(load_gait(args.gait).duration)
     print(
         f"robian walk: {args.scenario} ({args.pattern}, ZMP {'off' if args.no_zmp else 'on'}, "
-        f"{args.clock}), {total:.2f} s -> {out}",
+        f"{args.clock}, robot {args.robot}), {total:.2f} s -> {out}",
         file=sys.stderr,
     )
     procs: dict[str, NodeProcess] = {}
@@ -211,12 +334,7 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         for name, cmd in graph:
             procs[name] = NodeProcess(name, cmd, logs / f"{name}.log")
         progress.start()
-        sim = procs["sim_node"]
-        # A dead controller is sim_node's to notice: in lockstep its command
-        # timeout aborts the run with a clear error and run_state "aborted".
-        while sim.returncode is None:
-            time.sleep(0.1)
-        status = sim.returncode
+        status = wait_for_robot(args, robot, procs, progress)
         wall = time.perf_counter() - wall0
         rec = procs["recorder"]
         if rec.wait(30.0) is None:
@@ -229,24 +347,96 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         status = 130
     finally:
         progress.stop()
-        order = ["sim_node", "gait_player", "gse_node", "zmp_controller", "recorder"]
+        order = ["sim_node", "robot", "gait_player", "gse_node", "zmp_controller", "recorder"]
         for name in order:
             if name in procs:
                 procs[name].stop()
-    if status not in (0,):
-        print(f"robian walk: sim_node exited with status {status}; its log:", file=sys.stderr)
-        print(procs["sim_node"].tail() if "sim_node" in procs else "", file=sys.stderr)
+    robot_proc = procs.get("sim_node") or procs.get("robot")
+    if status not in (0,) and robot_proc is not None:
+        print(
+            f"robian walk: {robot_proc.name} exited with status {status}; its log:",
+            file=sys.stderr,
+        )
+        print(robot_proc.tail(), file=sys.stderr)
     if not (out / "metadata.yaml").exists() and not list(out.glob("*.mcap")):
         print(f"robian walk: no bag was written in {out}", file=sys.stderr)
         return 1
     from robian_control.evaluation import summarize
+    from robian_msgs_py import realtime
 
-    summary = summarize(out)
-    # The real-time factor is sim_node's own (from its first tick); the wall
-    # time here includes starting the processes and discovery.
-    summary.wall_time_s = wall if status == 0 else None
-    print("\n".join(summary.lines()))
+    try:
+        summary = summarize(out)
+    except ValueError as exc:  # an external robot has no /odom: nothing to evaluate
+        print(f"robian walk: no walk evaluation: {exc}", file=sys.stderr)
+        summary = None
+    timing = realtime_timing(out)
+    if summary is not None:
+        # The real-time factor is sim_node's own (from its first tick); the wall
+        # time here includes starting the processes and discovery.
+        summary.wall_time_s = wall if status == 0 else None
+        print("\n".join(summary.lines()))
+    if args.clock == "realtime" or any("robot_silences" in v for v in timing.values()):
+        print("\n".join(realtime.timing_lines(timing)))
     print(f"bag              {out}")
     if args.json:
-        args.json.write_text(json.dumps(summary.to_dict(), indent=2))
+        data = summary.to_dict() if summary is not None else {}
+        args.json.write_text(json.dumps({**data, "realtime": timing}, indent=2))
     return 0 if status == 0 else 1
+
+
+def realtime_timing(bag: Path) -> dict[str, dict[str, str]]:
+    """Per node, its last run figures on the bag's /diagnostics (robian_msgs_py.realtime)."""
+    from robian_msgs_py import convert as cv
+    from robian_msgs_py import realtime
+    from robian_msgs_py.decoded import read_decoded
+
+    try:
+        diags = read_decoded(bag, {contract.DIAGNOSTICS.name}).get(contract.DIAGNOSTICS.name, [])
+    except Exception as exc:  # noqa: BLE001 - the summary says what it could not read
+        print(f"robian walk: cannot read /diagnostics: {exc}", file=sys.stderr)
+        return {}
+    statuses = [item for d in diags for item in cv.diagnostic_values(d).items()]
+    return realtime.timing_from_diagnostics(statuses)
+
+
+def wait_for_robot(args, robot: str, procs: dict[str, NodeProcess], progress: Progress) -> int:
+    """Wait until the run ends; its status (0 done, else the robot's exit status or 1).
+
+    A dead controller is sim_node's to notice: in lockstep its command timeout
+    aborts the run with a clear error and run_state "aborted"; in real time it
+    holds the last command and reports. A robot process that dies without
+    saying so (SIGKILL) or a silent external robot is reported "aborted" here,
+    so that the controllers leave and the recorder closes the bag.
+    """
+    proc = procs.get("sim_node") or procs.get("robot")
+    start = time.monotonic()
+    while True:
+        if proc is not None and proc.returncode is not None:
+            status = proc.returncode
+            if robot == "replay" and progress.final_state is None:
+                progress.publish_run_state("done" if status == 0 else "aborted")
+            elif status < 0 and progress.final_state is None:
+                print(
+                    f"robian walk: {proc.name} was killed (signal {-status}) without "
+                    "ending the run: run_state aborted",
+                    file=sys.stderr,
+                )
+                progress.publish_run_state("aborted")
+            return status
+        if robot == "external":
+            if progress.final_state is not None:
+                return 0 if progress.final_state == "done" else 1
+            if args.duration and progress.robot_time_s() >= args.duration - 1e-9:
+                progress.publish_run_state("done")
+                return 0
+            never = progress.first_stamp is None and time.monotonic() - start > 60.0
+            if never or progress.silent_s() > args.robot_timeout:
+                print(
+                    "robian walk: no /joint_states "
+                    + ("from any robot in 60 s" if never else f"for {args.robot_timeout:g} s")
+                    + ": run_state aborted",
+                    file=sys.stderr,
+                )
+                progress.publish_run_state("aborted")
+                return 1
+        time.sleep(0.05)

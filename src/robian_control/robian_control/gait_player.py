@@ -9,12 +9,14 @@ aborted.
 from __future__ import annotations
 
 import sys
+import time
 
 from rclpy.node import Node
 
 from robian_control.player import PATTERNS, GaitPlayer
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
@@ -37,10 +39,16 @@ class GaitPlayerNode(Node):
         if pattern not in PATTERNS:
             raise ValueError(f"parameter 'pattern' = {pattern!r}; allowed: {', '.join(PATTERNS)}")
         self.player = GaitPlayer(model, pattern, self.get_parameter("gait_source").value)
-        self.create_subscription(
+        # real time (issue 10): latency per tick, and a hold command when the robot goes silent
+        self.declare_parameter("control_rate", contract.CONTROL_RATE_HZ)
+        self.clock_mode, silence = rt.declare_realtime_parameters(self)
+        self.latency = rt.LatencyMonitor.for_rate(self.get_parameter("control_rate").value)
+        self.watchdog = rt.InputWatchdog(silence)
+        self._last_state = None
+        self._state_sub = self.create_subscription(
             contract.JOINT_STATES.msg_class,
             contract.JOINT_STATES.name,
-            self._on_state,
+            lambda msg, info: self._on_state(msg, info),
             contract.JOINT_STATES.qos.to_rclpy(),
         )
         self.create_subscription(
@@ -55,13 +63,20 @@ class GaitPlayerNode(Node):
             t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
             for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND)
         }
+        self.pub_diag = create_contract_publisher(self, contract.DIAGNOSTICS)
+        if self.clock_mode == "realtime":
+            rt.start_watchdog(self, self.watchdog, self._on_robot_silent, self._state_sub)
         self.finished = False
         self.started = False
         self.get_logger().info(
             f"{model}, pattern {pattern}, {self.player.duration:.2f} s schedule"
         )
 
-    def _on_state(self, msg) -> None:
+    def _on_state(self, msg, info=None) -> None:
+        t_in = time.time_ns()
+        if self.watchdog.feed():
+            self._diagnostics(0, "robot publishing again: gait laws resumed")
+        self._last_state = msg
         stamp = cv.time_to_ns(msg.header.stamp)
         if not self.started:
             self.player.start_from(stamp * 1e-9, dict(zip(msg.name, msg.position, strict=True)))
@@ -70,15 +85,42 @@ class GaitPlayerNode(Node):
             publish_reliably(
                 self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd)
             )
+        if self.latency.record(rt.latency_since(info, t_in)):
+            self._diagnostics()
+
+    def _on_robot_silent(self, silence_s: float) -> None:
+        """Safe command: every joint holds its last measured position, at rest."""
+        js = self._last_state
+        stamp = rt.hold_stamp(cv.time_to_ns(js.header.stamp), silence_s)
+        measured = dict(zip(js.name, js.position, strict=True))
+        for topic, tg in self.player.targets(cv.time_to_ns(js.header.stamp) * 1e-9).items():
+            q = [measured.get(n, q0) for n, q0 in zip(tg.names, tg.q, strict=True)]
+            zero = [0.0] * len(q)
+            publish_reliably(
+                self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, q, zero, zero)
+            )
+        self._diagnostics(1, f"robot silent for {1e3 * silence_s:.1f} ms: holding position")
+
+    def _diagnostics(self, level: int = 0, message: str = "") -> None:
+        values = {**self.latency.close_window(), **self.watchdog.values()}
+        values["clock_mode"] = self.clock_mode
+        stamp = cv.time_to_ns(self._last_state.header.stamp) if self._last_state else 0
+        publish_reliably(
+            self.pub_diag, cv.diagnostic_msg(stamp, "gait_player", values, level, message or "ok")
+        )
 
     def _on_run_state(self, msg) -> None:
         if msg.data in contract.RUN_STATE_FINAL:
+            if not self.finished and self.latency.count:
+                self._diagnostics(0, f"run {msg.data}")
             self.finished = True
 
 
 def main(args: list[str] | None = None) -> int:
     """Start gait_player; spin until the run is done or Ctrl-C."""
-    return run_until_finished(GaitPlayerNode, "gait_player", lambda node: node.pubs.values(), args)
+    return run_until_finished(
+        GaitPlayerNode, "gait_player", lambda node: [*node.pubs.values(), node.pub_diag], args
+    )
 
 
 if __name__ == "__main__":

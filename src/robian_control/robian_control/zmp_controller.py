@@ -20,6 +20,7 @@ from robian_control.balance import BalanceController, FootKinematics, PatternRef
 from robian_control.zmp import MassLawGains
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
@@ -87,10 +88,18 @@ class ZmpControllerNode(Node):
         )
         self.pending: dict[int, dict[str, object]] = {}
         self.dropped = 0
-        self.latency: list[float] = []
+        # real time (issue 10): latency from the tick's first input to /rppp, a watchdog
+        self.clock_mode, silence = rt.declare_realtime_parameters(self)
+        self.latency = rt.LatencyMonitor.for_rate(float(gp("control_rate").value))
+        self.watchdog = rt.InputWatchdog(silence)
+        self._last_js = None
+        self._subs = {}
         for t in INPUTS:
-            self.create_subscription(
-                t.msg_class, t.name, lambda m, n=t.name: self._on_input(n, m), t.qos.to_rclpy()
+            self._subs[t.name] = self.create_subscription(
+                t.msg_class,
+                t.name,
+                lambda m, info, n=t.name: self._on_input(n, m, info),
+                t.qos.to_rclpy(),
             )
         self.create_subscription(
             contract.RUN_STATE.msg_class,
@@ -118,6 +127,10 @@ class ZmpControllerNode(Node):
             for t in OUTPUTS
         }
         self._ready_timer.cancel()
+        if self.clock_mode == "realtime":
+            rt.start_watchdog(
+                self, self.watchdog, self._on_robot_silent, self._subs[contract.JOINT_STATES.name]
+            )
 
     @staticmethod
     def _pattern(gait_source: str):
@@ -128,11 +141,49 @@ class ZmpControllerNode(Node):
 
     def _on_run_state(self, msg) -> None:
         if msg.data in contract.RUN_STATE_FINAL:
+            if not self.finished and self.latency.count and self.pubs:
+                self._diagnostics(0, f"run {msg.data}")
             self.finished = True
 
-    def _on_input(self, topic: str, msg) -> None:
+    def _on_robot_silent(self, silence_s: float) -> None:
+        """Safe command: the RPPP holds its last measured position, zero mass accelerations."""
+        stamp = rt.hold_stamp(cv.time_to_ns(self._last_js.header.stamp), silence_s)
+        frame = contract.FRAME_ODOM
+        publish_reliably(
+            self.pubs[contract.ZMP_MASS_ACCEL.name], cv.vector3_msg(stamp, frame, np.zeros(3))
+        )
+        measured = dict(zip(self._last_js.name, self._last_js.position, strict=True))
+        names = list(contract.RPPP_JOINTS)
+        q = [measured.get(n, 0.0) for n in names]
+        zero = [0.0] * len(q)
+        publish_reliably(
+            self.pubs[contract.RPPP_COMMAND.name],
+            cv.joint_trajectory_msg(stamp, names, q, zero, zero),
+        )
+        self._diagnostics(1, f"robot silent for {1e3 * silence_s:.1f} ms: RPPP held")
+
+    def _diagnostics(self, level: int = 0, message: str = "", stamp: int | None = None) -> None:
+        values = {**self.latency.close_window(), **self.watchdog.values()}
+        values.update(
+            stroke_clamps=self.core.clamp_count,
+            dropped_ticks=self.dropped,
+            zmp_enabled=self.core.enabled,
+            clock_mode=self.clock_mode,
+        )
+        if stamp is None:
+            stamp = cv.time_to_ns(self._last_js.header.stamp) if self._last_js else 0
+        publish_reliably(
+            self.pubs[contract.DIAGNOSTICS.name],
+            cv.diagnostic_msg(stamp, "zmp_controller", values, level, message or "ok"),
+        )
+
+    def _on_input(self, topic: str, msg, info=None) -> None:
+        if topic == contract.JOINT_STATES.name:
+            self._last_js = msg
+            if self.watchdog.feed() and self.pubs:
+                self._diagnostics(0, "robot publishing again: control resumed")
         stamp = cv.time_to_ns(msg.header.stamp)
-        slot = self.pending.setdefault(stamp, {"t0": time.perf_counter()})
+        slot = self.pending.setdefault(stamp, {"t0": rt.received_ns(info)})
         slot[topic] = msg
         if len(slot) == len(INPUTS) + 1:
             del self.pending[stamp]
@@ -169,25 +220,8 @@ class ZmpControllerNode(Node):
             self.pubs[contract.RPPP_COMMAND.name],
             cv.joint_trajectory_msg(stamp, out.rppp_names, out.rppp_q, out.rppp_qd, out.rppp_qdd),
         )
-        self.latency.append(time.perf_counter() - slot["t0"])
-        if len(self.latency) >= 250:
-            lat = np.array(self.latency) * 1e6
-            self.latency.clear()
-            publish_reliably(
-                self.pubs[contract.DIAGNOSTICS.name],
-                cv.diagnostic_msg(
-                    stamp,
-                    "zmp_controller",
-                    {
-                        "latency_p50_us": f"{np.percentile(lat, 50):.0f}",
-                        "latency_p99_us": f"{np.percentile(lat, 99):.0f}",
-                        "latency_max_us": f"{lat.max():.0f}",
-                        "stroke_clamps": self.core.clamp_count,
-                        "dropped_ticks": self.dropped,
-                        "zmp_enabled": self.core.enabled,
-                    },
-                ),
-            )
+        if self.latency.record((time.time_ns() - slot["t0"]) * 1e-9):
+            self._diagnostics(stamp=stamp)
 
 
 def main(args: list[str] | None = None) -> int:

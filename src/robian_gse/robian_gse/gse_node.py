@@ -33,6 +33,7 @@ from rclpy.node import Node
 from robian_gse.gse import Gse, GseConfig
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
@@ -120,8 +121,13 @@ class GseNode(Node):
         self._latency_max = 0.0
         self._last_stamp = 0
         self._rejections_reported = 0
+        # real time (issue 10): latency per tick, hold the RPPP when the input goes silent
+        self.clock_mode, silence = rt.declare_realtime_parameters(self)
+        self.monitor = rt.LatencyMonitor(config.dt, window=self.diag_every)
+        self.watchdog = rt.InputWatchdog(silence)
+        self._last_q = None
 
-        self.create_subscription(
+        self._wrench_sub = self.create_subscription(
             contract.TORSO_WRENCH.msg_class,
             contract.TORSO_WRENCH.name,
             self._on_wrench,
@@ -142,6 +148,8 @@ class GseNode(Node):
         self.pub_diag = create_contract_publisher(self, contract.DIAGNOSTICS)
         # Wall-clock watchdog (real time): a lockstep simulator that stalls shows up too.
         self.create_timer(0.25, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if self.clock_mode == "realtime":
+            rt.start_watchdog(self, self.watchdog, self._on_input_silent, self._wrench_sub)
         self.get_logger().info(
             f"GSE ready: RPPP mass {self.params.total_mass:.4f} kg "
             f"(m1+m2 = {self.params.m12:.4f} kg), {rate:g} Hz ticks, "
@@ -155,6 +163,9 @@ class GseNode(Node):
 
     def _on_wrench(self, msg) -> None:
         t0 = time.perf_counter()
+        t_in = time.time_ns()
+        if self.watchdog.feed():
+            self.publish_diagnostics(message="/torso/wrench again: GSE resumed")
         self._last_wall = time.monotonic()
         self._timed_out = False
         stamp = cv.time_to_ns(msg.header.stamp)
@@ -165,6 +176,8 @@ class GseNode(Node):
                 cv.joint_trajectory_msg(stamp, contract.RPPP_JOINTS, out.q, out.qd, out.qdd),
             )
             self._last_stamp = stamp
+            self._last_q = out.q
+            self.monitor.record(rt.latency_since(None, t_in))
         lat = time.perf_counter() - t0
         self._latency.append(lat)
         self._latency_max = max(self._latency_max, lat)
@@ -189,6 +202,17 @@ class GseNode(Node):
                 level=1, message=f"no /torso/wrench for {self.input_timeout:g} s"
             )
 
+    def _on_input_silent(self, silence_s: float) -> None:
+        """Safe command: the RPPP laws hold their last position, at rest."""
+        if self._last_q is not None:
+            zero = np.zeros(len(contract.RPPP_JOINTS))
+            stamp = rt.hold_stamp(self._last_stamp, silence_s)
+            msg = cv.joint_trajectory_msg(stamp, contract.RPPP_JOINTS, self._last_q, zero, zero)
+            publish_reliably(self.pub_cmd, msg)
+        self.publish_diagnostics(
+            level=1, message=f"robot silent for {1e3 * silence_s:.1f} ms: RPPP laws held"
+        )
+
     def publish_diagnostics(self, level: int = 0, message: str = "") -> None:
         """Publish the counters on /diagnostics (level 0 OK, 1 WARN)."""
         c = self.gse.counters
@@ -200,6 +224,9 @@ class GseNode(Node):
         values["latency_p50_us"] = f"{np.percentile(lat, 50):.0f}"
         values["latency_max_us"] = f"{self._latency_max * 1e6:.0f}"
         self._latency.clear()
+        values.update(self.monitor.close_window())
+        values.update(self.watchdog.values())
+        values["clock_mode"] = self.clock_mode
         if level == 0 and (c.clamps or self._rejected_total() or self.input_timeouts):
             level = 1
         publish_reliably(

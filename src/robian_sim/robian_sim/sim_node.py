@@ -29,6 +29,7 @@ from rclpy.parameter import Parameter
 
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py import realtime as rt
 from robian_msgs_py.publishing import (
     PublishTimeout,
     create_contract_publisher,
@@ -126,6 +127,11 @@ class SimNode(Node):
         self.wall_start = 0.0
         self.late_ticks = 0  # realtime: ticks that started after their deadline
         self.throttled = 0  # publishes retried while a reader's history was full
+        # real time (issue 10): RTF and late ticks; a command that stops is held, at rest
+        self.declare_parameter("silence_timeout", rt.SILENCE_TIMEOUT_S)
+        silence = float(self.get_parameter("silence_timeout").value)
+        self.rt = rt.RealTimeMonitor(1.0 / rate)
+        self.cmd_watch = {t: rt.InputWatchdog(silence) for t in self.command_topics}
         self.get_logger().info(
             f"{self.kind}: {self.sim.model.nu} actuators, dt {dt} s, {rate} Hz control "
             f"({self.sim.substeps} sub-steps), {self.clock_mode}, {self.duration:.3f} s"
@@ -167,6 +173,9 @@ class SimNode(Node):
             self._reject("stamp")
             return
         self.pending[topic] = (stamp, names, q, qd)
+        if topic in self.cmd_watch and self.cmd_watch[topic].feed():
+            self.get_logger().info(f"{topic} again: commands applied")
+            self._publish_diagnostics(message=f"{topic} again")
 
     def _on_estop(self, msg) -> None:
         self.sim.set_estop(bool(msg.data))
@@ -244,6 +253,11 @@ class SimNode(Node):
             "throttled_publishes": self.throttled,
         }
         values.update({f"rejected_{k}": v for k, v in self.reject_reasons.items()})
+        if self.clock_mode == "realtime" and self.rt.start is not None:
+            values.update(self.rt.close_window(self.sim.tick))
+            silent = [t for t, w in self.cmd_watch.items() if w.silent]
+            values["silent_commands"] = ",".join(silent)
+            values["command_silences"] = sum(w.silences for w in self.cmd_watch.values())
         self._publish(
             self.pub[contract.DIAGNOSTICS.name],
             cv.diagnostic_msg(self.sim.time_ns, "sim_node", values, level, message, self.kind),
@@ -315,6 +329,7 @@ class SimNode(Node):
             self.wait_for_graph(executor)
             self.set_run_state("running")
             self.wall_start = time.perf_counter()
+            self.rt.begin(self.sim.tick)
             while True:
                 obs = self.sim.observe()
                 self._publish_tick(obs)
@@ -334,9 +349,10 @@ class SimNode(Node):
                 else:
                     target = self.wall_start + (self.sim.tick + 1) * period
                     executor.spin_once(timeout_sec=0.0)  # take commands even when late
-                    remaining = target - time.perf_counter()
-                    if remaining < 0:
-                        self.late_ticks += 1
+                    remaining = self.rt.tick_done(self.sim.tick)
+                    self.late_ticks = self.rt.late_ticks
+                    if self.clock_mode == "realtime":  # lockstep: the command timeout
+                        self._check_commands(executor)
                     while remaining > 0:
                         executor.spin_once(timeout_sec=remaining)
                         remaining = target - time.perf_counter()
@@ -364,6 +380,21 @@ class SimNode(Node):
             + ("" if self.fell_at is None else f", fell at {self.fell_at:.3f} s")
         )
         return 0
+
+    def _check_commands(self, executor) -> None:
+        """Real time: a command topic gone silent is reported and held at rest."""
+        for _ in range(16):  # a late tick first takes what is queued: late is not silent
+            if not any(w.overdue() for w in self.cmd_watch.values()):
+                break
+            executor.spin_once(timeout_sec=0.0)
+        for topic, watch in self.cmd_watch.items():
+            quiet = watch.check()
+            if quiet is not None and topic in self.pending:
+                stamp, names, q, qd = self.pending[topic]
+                self.pending[topic] = (stamp, names, q, np.zeros_like(qd))
+                msg = f"no {topic} for {1e3 * quiet:.1f} ms: holding its last position"
+                self.get_logger().warn(msg)
+                self._publish_diagnostics(level=1, message=msg)
 
     def _await_commands(self, executor) -> None:
         deadline = time.monotonic() + self.timeout
