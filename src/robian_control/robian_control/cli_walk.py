@@ -254,12 +254,22 @@ def replay_command(bag: Path, model: str, clock: str, readers: int) -> list[str]
     cmds = [c.LEG_COMMAND.name] + [
         c.RPPP_COMMAND.name if model == "robian16" else c.UPPER_COMMAND.name
     ]
+    from robian_msgs_py.bag.reader import BagError, BagReader
+
+    try:
+        reader = BagReader(str(bag))
+        recorded = set(reader.topics) or set(reader.scan().topics)  # scan: no metadata.yaml
+    except BagError as exc:
+        raise CliError(f"--robot replay:{bag}: {exc}") from None
+    topics = [t.name for t in REPLAY_TOPICS if t.name in recorded]
+    if c.JOINT_STATES.name not in topics:
+        raise CliError(f"--robot replay:{bag}: the bag has no {c.JOINT_STATES.name}")
     robian = [
         sys.executable,
         "-c",
         "import sys; from robian_msgs_py.cli import main; sys.exit(main())",
     ]
-    cmd = [*robian, "bag", "play", str(bag), "--topics", *[t.name for t in REPLAY_TOPICS]]
+    cmd = [*robian, "bag", "play", str(bag), "--topics", *topics]
     cmd += ["--wait-matched", "1"]
     if clock == "lockstep":
         cmd += ["--lockstep", "--trigger", c.JOINT_STATES.name, "--wait-for", *cmds]
@@ -361,6 +371,15 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     if not (out / "metadata.yaml").exists() and not list(out.glob("*.mcap")):
         print(f"robian walk: no bag was written in {out}", file=sys.stderr)
         return 1
+    rec_status = procs["recorder"].returncode if "recorder" in procs else None
+    if rec_status not in (0, None) and not (out / "metadata.yaml").exists():
+        # a killed recorder leaves its last chunk and no footer (DESIGN section 8)
+        print(
+            f"robian walk: the recorder exited with status {rec_status} before closing the "
+            f"bag; `robian bag reindex {out}` recovers what it wrote",
+            file=sys.stderr,
+        )
+        return 1
     from robian_control.evaluation import summarize
     from robian_msgs_py import realtime
 
@@ -375,7 +394,8 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         # time here includes starting the processes and discovery.
         summary.wall_time_s = wall if status == 0 else None
         print("\n".join(summary.lines()))
-    if args.clock == "realtime" or any("robot_silences" in v for v in timing.values()):
+    silences = any(v.get("robot_silences", "0") != "0" for v in timing.values())
+    if args.clock == "realtime" or silences:
         print("\n".join(realtime.timing_lines(timing)))
     print(f"bag              {out}")
     if args.json:
