@@ -26,11 +26,12 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from robian_msgs_py import contract
+from robian_msgs_py import contract, realtime
 from robian_msgs_py.cli.common import CliError, parser
 from robian_msgs_py.launch import LaunchError, NodeProcess, find_executable, ros_args
 
 SCENARIOS = ("robian", "human")
+CONTROLLERS = ("gait_player", "gse_node", "zmp_controller")
 
 #: What a replayed bag plays as the robot: what hardware publishes (no /odom, no
 #: commands, no run_state: the controllers answer and this orchestrator ends the run).
@@ -71,6 +72,7 @@ class Progress:
         self.sim_t = 0.0
         self.rtf = 0.0
         self.final_state: str | None = None  # run_state done|aborted seen on the graph
+        self.robot_silent: dict[str, bool] = {}  # per controller, its last word
         self.first_stamp: int | None = None  # robot time of the first /joint_states [ns]
         self.last_stamp = 0
         self.last_state_wall: float | None = None
@@ -95,6 +97,9 @@ class Progress:
         node = rclpy.create_node("walk_progress", context=context)
 
         def on_diag(msg) -> None:
+            for name, v in cv.diagnostic_values(msg).items():
+                if "robot_silent" in v:
+                    self.robot_silent[name] = v["robot_silent"] == "true"
             vals = cv.diagnostic_values(msg).get("sim_node")
             if vals:
                 self.sim_t = float(vals.get("sim_time_s", 0.0))
@@ -178,18 +183,23 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     model = "robian16" if args.scenario == "robian" else "human25"
     rate = float(args.rate)
     robot, bag = parse_robot(getattr(args, "robot", "sim"))
-    common = {"use_sim_time": True, "clock_mode": args.clock}
+    # a robot silent for 2.5 periods is stopped (at least the 10 ms of realtime.py)
+    silence = max(realtime.SILENCE_TIMEOUT_S, 2.5 / rate)
+    common = {"use_sim_time": True, "clock_mode": args.clock, "silence_timeout": silence}
     sim_params = {
         "model": model,
         "clock_mode": args.clock,
         "control_rate": rate,
         "physics_dt": float(args.dt),
         "gait_source": args.gait,
+        "silence_timeout": silence,
     }
     if args.duration:
         sim_params["duration"] = float(args.duration)
     if getattr(args, "lockstep_timeout", None):
         sim_params["lockstep_timeout"] = float(args.lockstep_timeout)
+    if getattr(args, "stop_after_fall", None) is not None:
+        sim_params["stop_after_fall"] = float(args.stop_after_fall)
     subscribers = 2  # the recorder and gait_player listen to /joint_states
     nodes: list[tuple[str, list[str]]] = []
     rec = find_executable("robian_msgs_py", "recorder")
@@ -201,6 +211,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         "model": model,
         "pattern": args.pattern,
         "gait_source": args.gait,
+        "control_rate": rate,
         "expected_readers": [f"{c.LEG_COMMAND.name}:2"]
         + ([f"{c.UPPER_COMMAND.name}:2"] if model == "human25" else []),
         **common,
@@ -309,6 +320,13 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         help=f"sim_node's wait for a tick's commands (default {contract.LOCKSTEP_TIMEOUT_S} s)",
     )
     p.add_argument(
+        "--stop-after-fall",
+        type=float,
+        default=None,
+        metavar="S",
+        help="sim_node: stop this long [s sim] after a fall (default 0.5; < 0: never)",
+    )
+    p.add_argument(
         "--robot-timeout",
         type=float,
         default=5.0,
@@ -381,7 +399,6 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         )
         return 1
     from robian_control.evaluation import summarize
-    from robian_msgs_py import realtime
 
     try:
         summary = summarize(out)
@@ -407,7 +424,6 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
 def realtime_timing(bag: Path) -> dict[str, dict[str, str]]:
     """Per node, its last run figures on the bag's /diagnostics (robian_msgs_py.realtime)."""
     from robian_msgs_py import convert as cv
-    from robian_msgs_py import realtime
     from robian_msgs_py.decoded import read_decoded
 
     try:
@@ -417,6 +433,20 @@ def realtime_timing(bag: Path) -> dict[str, dict[str, str]]:
         return {}
     statuses = [item for d in diags for item in cv.diagnostic_values(d).items()]
     return realtime.timing_from_diagnostics(statuses)
+
+
+def wait_controllers_silent(progress: Progress, names: list[str], timeout_s: float = 5.0):
+    """Wait until each of names reported the robot silent (its safe command sent)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if all(progress.robot_silent.get(n) for n in names):
+            # DDS orders nothing across writers: let the recorder, which lags in real
+            # time, take the reports before "aborted" starts its drain
+            time.sleep(1.0)
+            return
+        time.sleep(0.02)
+    late = [n for n in names if not progress.robot_silent.get(n)]
+    print(f"robian walk: no robot-silent report from {', '.join(late)}", file=sys.stderr)
 
 
 def wait_for_robot(args, robot: str, procs: dict[str, NodeProcess], progress: Progress) -> int:
@@ -441,6 +471,8 @@ def wait_for_robot(args, robot: str, procs: dict[str, NodeProcess], progress: Pr
                     "ending the run: run_state aborted",
                     file=sys.stderr,
                 )
+                if args.clock == "realtime":  # the controllers hold the robot first
+                    wait_controllers_silent(progress, [n for n in CONTROLLERS if n in procs])
                 progress.publish_run_state("aborted")
             return status
         if robot == "external":

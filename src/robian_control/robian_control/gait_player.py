@@ -60,7 +60,9 @@ class GaitPlayerNode(Node):
         # Subscriptions first, command publishers last: sim_node starts tick 0 once
         # it sees the command publishers, so their inputs must exist by then.
         self.pubs = {
-            t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
+            t.name: create_contract_publisher(
+                self, rt.stream_topic(t, self.clock_mode), self._min_readers.get(t.name, 0)
+            )
             for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND)
         }
         self.pub_diag = create_contract_publisher(self, contract.DIAGNOSTICS)
@@ -96,7 +98,7 @@ class GaitPlayerNode(Node):
         for topic, tg in self.player.targets(cv.time_to_ns(js.header.stamp) * 1e-9).items():
             q = [measured.get(n, q0) for n, q0 in zip(tg.names, tg.q, strict=True)]
             zero = [0.0] * len(q)
-            publish_reliably(
+            rt.publish_now(
                 self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, q, zero, zero)
             )
         self._diagnostics(1, f"robot silent for {1e3 * silence_s:.1f} ms: holding position")

@@ -123,7 +123,9 @@ class ZmpControllerNode(Node):
         if any(self.count_publishers(t.name) == 0 for t in INPUTS):
             return
         self.pubs = {
-            t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
+            t.name: create_contract_publisher(
+                self, rt.stream_topic(t, self.clock_mode), self._min_readers.get(t.name, 0)
+            )
             for t in OUTPUTS
         }
         self._ready_timer.cancel()
@@ -149,14 +151,14 @@ class ZmpControllerNode(Node):
         """Safe command: the RPPP holds its last measured position, zero mass accelerations."""
         stamp = rt.hold_stamp(cv.time_to_ns(self._last_js.header.stamp), silence_s)
         frame = contract.FRAME_ODOM
-        publish_reliably(
+        rt.publish_now(
             self.pubs[contract.ZMP_MASS_ACCEL.name], cv.vector3_msg(stamp, frame, np.zeros(3))
         )
         measured = dict(zip(self._last_js.name, self._last_js.position, strict=True))
         names = list(contract.RPPP_JOINTS)
         q = [measured.get(n, 0.0) for n in names]
         zero = [0.0] * len(q)
-        publish_reliably(
+        rt.publish_now(
             self.pubs[contract.RPPP_COMMAND.name],
             cv.joint_trajectory_msg(stamp, names, q, zero, zero),
         )

@@ -143,7 +143,9 @@ class GseNode(Node):
         # it sees the command publishers, so their inputs must exist by then.
         least = declare_expected_readers(self)
         self.pub_cmd = create_contract_publisher(
-            self, contract.GSE_COMMAND, least.get(contract.GSE_COMMAND.name, 0)
+            self,
+            rt.stream_topic(contract.GSE_COMMAND, self.clock_mode),
+            least.get(contract.GSE_COMMAND.name, 0),
         )
         self.pub_diag = create_contract_publisher(self, contract.DIAGNOSTICS)
         # Wall-clock watchdog (real time): a lockstep simulator that stalls shows up too.
@@ -208,7 +210,7 @@ class GseNode(Node):
             zero = np.zeros(len(contract.RPPP_JOINTS))
             stamp = rt.hold_stamp(self._last_stamp, silence_s)
             msg = cv.joint_trajectory_msg(stamp, contract.RPPP_JOINTS, self._last_q, zero, zero)
-            publish_reliably(self.pub_cmd, msg)
+            rt.publish_now(self.pub_cmd, msg)
         self.publish_diagnostics(
             level=1, message=f"robot silent for {1e3 * silence_s:.1f} ms: RPPP laws held"
         )

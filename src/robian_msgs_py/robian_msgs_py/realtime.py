@@ -419,3 +419,44 @@ def start_watchdog(
 def hold_stamp(last_stamp_ns: int, silence_s: float) -> int:
     """Stamp [ns] of a safe command: the robot time now, estimated from the last input."""
     return int(last_stamp_ns + round(silence_s * 1e9))
+
+
+def publish_now(pub, msg) -> bool:
+    """Publish a safe command without waiting; False if the writer's history is full.
+
+    A robot that died without leaving the graph still holds its readers until
+    its DDS lease expires: they never acknowledge, the reliable KEEP_ALL history
+    fills, and a retrying publish (publishing.publish_reliably) would keep the
+    controller from reporting for many seconds. A safe command is sent once, now.
+    """
+    from rclpy._rclpy_pybind11 import RCLError
+
+    try:
+        pub.publish(msg)
+        return True
+    except RCLError:
+        return False
+
+
+#: Real-time writers keep the last this many samples (0.5 s at 500 Hz) per reader.
+REALTIME_DEPTH = 250
+
+
+def stream_topic(topic, clock_mode: str):
+    """The contract Topic to publish in clock_mode: in real time, KEEP_LAST.
+
+    A lockstep run must lose nothing, so the contract's streams are reliable
+    KEEP_ALL. In real time that is a hazard: a reader killed without leaving the
+    graph (SIGKILL) holds its writers' histories until its DDS lease expires,
+    and a full KEEP_ALL history blocks the writer, so a dead controller would
+    stop the robot's publishing (and a dead robot the controllers'). KEEP_LAST
+    (still reliable, QoS-compatible with every contract reader) overwrites the
+    oldest sample instead: the writer never waits, a reader more than
+    REALTIME_DEPTH samples behind loses the oldest (the recorder counts them).
+    """
+    import dataclasses
+
+    if clock_mode != "realtime" or topic.qos.history != "keep_all":
+        return topic
+    qos = dataclasses.replace(topic.qos, history="keep_last", depth=REALTIME_DEPTH)
+    return dataclasses.replace(topic, qos=qos)

@@ -97,7 +97,9 @@ class SimNode(Node):
 
         qos = {t.name: t.qos.to_rclpy() for t in contract.TOPICS}
         self.pub = {
-            t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
+            t.name: create_contract_publisher(
+                self, rt.stream_topic(t, self.clock_mode), self._min_readers.get(t.name, 0)
+            )
             for t in (
                 contract.CLOCK,
                 contract.JOINT_STATES,

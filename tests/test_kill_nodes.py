@@ -1,0 +1,275 @@
+"""Kill tests (issue 10): each node of a `robian walk` graph is SIGKILLed mid-run in turn.
+
+What the others must do:
+- a controller killed in lockstep (gait_player, gse_node, zmp_controller): sim_node
+  stops with a clear error naming the command that did not come, run_state
+  "aborted", the bag closed and readable;
+- sim_node killed in real time: the controllers report the robot silent on
+  /diagnostics and their last commands are safe ones (legs: the last measured
+  position at rest; RPPP: held, zero mass accelerations); robian walk says so
+  and ends the run ("aborted"), the bag closed;
+- gait_player killed in real time and started again: sim_node holds the last
+  command and reports it, and the restarted controller's commands are applied,
+  without restarting the graph;
+- the recorder killed: the bag has no footer and no metadata.yaml, robian walk
+  says so, and `robian bag reindex` makes it readable.
+
+Every bag is read with the independent readers (mcap + mcap_ros2, and rosbags).
+"Mid-run" is a tick count seen over DDS by a listener, never a sleep.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+
+from robian_msgs_py import contract as c
+from robian_msgs_py import convert as cv
+
+REPO = Path(__file__).resolve().parents[1]
+ROBIAN = REPO / ".venv" / "bin" / "robian"
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+
+
+class Walk:
+    """`robian walk` as a process, its node processes found by name."""
+
+    def __init__(self, out: Path, *args: str):
+        self.out = out
+        self.stdout = out.parent / f"{out.name}.stdout"
+        self.stderr = out.parent / f"{out.name}.stderr"
+        cmd = [str(ROBIAN), "walk", "--out", str(out), *args]
+        with open(self.stdout, "wb") as so, open(self.stderr, "wb") as se:
+            self.proc = subprocess.Popen(cmd, stdout=so, stderr=se, env=os.environ.copy())
+
+    def node(self, name: str) -> tuple[int, list[str]]:
+        """(pid, argv) of the walk's node process `name`."""
+        for entry in Path("/proc").iterdir():
+            if not entry.name.isdigit():
+                continue
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+                argv = (entry / "cmdline").read_bytes().decode().split("\0")[:-1]
+            except (OSError, IndexError, ValueError):
+                continue
+            if ppid == self.proc.pid and any(os.path.basename(a) == name for a in argv[:2]):
+                return int(entry.name), argv
+        raise AssertionError(f"no {name} process under robian walk ({self.proc.pid})")
+
+    def kill(self, name: str) -> list[str]:
+        """SIGKILL the node `name`; its argv."""
+        pid, argv = self.node(name)
+        os.kill(pid, signal.SIGKILL)
+        return argv
+
+    def wait(self, timeout: float = 120.0) -> int:
+        try:
+            return self.proc.wait(timeout=timeout)
+        finally:
+            if self.proc.poll() is None:
+                self.proc.send_signal(signal.SIGINT)
+                self.proc.wait(timeout=30)
+
+    def text(self) -> str:
+        return self.stdout.read_text() + self.stderr.read_text()
+
+    def log(self, name: str) -> str:
+        return (self.out.parent / f"{self.out.name}.logs" / f"{name}.log").read_text()
+
+
+@pytest.fixture
+def listener():
+    """A node counting /joint_states ticks: (spin_until(cond, timeout), seen)."""
+    rclpy.init()
+    node = rclpy.create_node("kill_listener")
+    seen = {"ticks": 0, "leg": 0, "gse": 0, "rppp": 0}
+
+    def counter(key: str):
+        def count(_msg) -> None:
+            seen[key] += 1
+
+        return count
+
+    topics = {"ticks": c.JOINT_STATES, "leg": c.LEG_COMMAND, "gse": c.GSE_COMMAND}
+    topics["rppp"] = c.RPPP_COMMAND
+    for key, t in topics.items():
+        node.create_subscription(t.msg_class, t.name, counter(key), t.qos.to_rclpy())
+    seen["diagnostics"] = []  # what the nodes reported, as this listener got it
+    node.create_subscription(
+        c.DIAGNOSTICS.msg_class,
+        c.DIAGNOSTICS.name,
+        lambda m: seen["diagnostics"].extend(m.status),
+        c.DIAGNOSTICS.qos.to_rclpy(),
+    )
+
+    def spin_until(cond, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if cond():
+                return True
+        return False
+
+    yield spin_until, seen
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def read_both(bag: Path) -> dict[str, list]:
+    """Every message decoded by rosbags (checked) and by mcap_ros2 (returned), by topic."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    from robian_msgs_py.decoded import read_decoded
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    counts: dict[str, int] = {}
+    with Reader(bag) as r:
+        for con, _, raw in r.messages():
+            store.deserialize_cdr(raw, con.msgtype)
+            counts[con.topic] = counts.get(con.topic, 0) + 1
+    msgs = read_decoded(bag)
+    assert {t: len(v) for t, v in msgs.items()} == counts
+    return msgs
+
+
+def statuses(msgs: dict, name: str) -> list:
+    """The DiagnosticStatus entries of node `name` in the bag, in order."""
+    return [s for d in msgs.get(c.DIAGNOSTICS.name, []) for s in d.status if s.name == name]
+
+
+def values(status) -> dict[str, str]:
+    return {kv.key: kv.value for kv in status.values}
+
+
+@pytest.mark.parametrize(
+    "victim, missing",
+    [
+        ("gait_player", c.LEG_COMMAND.name),
+        ("gse_node", c.RPPP_COMMAND.name),  # zmp_controller waits for the GSE's laws
+        ("zmp_controller", c.RPPP_COMMAND.name),
+    ],
+)
+def test_controller_killed_in_lockstep_aborts_the_run(tmp_path, listener, victim, missing):
+    spin_until, seen = listener
+    walk = Walk(tmp_path / "bag", "--duration", "1.0", "--lockstep-timeout", "1.0")
+    assert spin_until(lambda: seen["ticks"] >= 50, 120.0), walk.text()[-2000:]
+    walk.kill(victim)
+    assert walk.wait() == 1, walk.text()[-3000:]
+    sim_log = walk.log("sim_node")
+    assert f"lockstep: no command on {missing} for tick" in sim_log, sim_log[-2000:]
+    assert "is the controller running?" in sim_log
+    assert "Traceback" not in walk.text() + sim_log
+    assert (tmp_path / "bag" / "metadata.yaml").exists(), "the recorder closed the bag"
+    msgs = read_both(tmp_path / "bag")
+    assert [m.data for m in msgs[c.RUN_STATE.name]] == ["running", "aborted"]
+    last = statuses(msgs, "sim_node")[-1]
+    assert last.level == 2 and f"no command on {missing}" in last.message
+    n = len(msgs[c.JOINT_STATES.name])
+    assert 50 <= n < 501, "killed mid-run: it never reached the end"
+
+
+def test_sim_killed_in_real_time_controllers_hold_and_report(tmp_path, listener):
+    spin_until, seen = listener
+    walk = Walk(tmp_path / "bag", "--duration", "30.0", "--clock", "realtime")
+    # real time does not wait for the controllers: mid-run is when all three answer
+    assert spin_until(lambda: min(seen["leg"], seen["rppp"]) >= 50, 120.0), walk.text()
+    walk.kill("sim_node")
+    status = None
+    while status is None:  # spin the listener while the graph winds down
+        spin_until(lambda: walk.proc.poll() is not None, 1.0)
+        status = walk.proc.poll()
+    assert status != 0
+    assert "sim_node was killed (signal 9) without ending the run" in walk.text()
+    assert (tmp_path / "bag" / "metadata.yaml").exists(), "the recorder closed the bag"
+    msgs = read_both(tmp_path / "bag")
+    assert msgs[c.RUN_STATE.name][-1].data == "aborted"
+    for node in ("gait_player", "gse_node", "zmp_controller"):
+        reports = statuses(msgs, node)
+        assert any("robot silent" in s.message for s in reports), node
+        final = values(reports[-1])
+        assert final["robot_silent"] == "true", (node, final)
+        assert int(final["robot_silences"]) >= 1
+        assert float(final["robot_silent_detected_ms"]) > 0
+    # the last commands are the safe ones: at rest, where the robot last was (when the
+    # recorder, which lags in real time, got that last state before the robot died)
+    states = {cv.time_to_ns(m.header.stamp): m for m in msgs[c.JOINT_STATES.name]}
+    for topic in (c.LEG_COMMAND.name, c.RPPP_COMMAND.name):
+        prev, last = msgs[topic][-2:]
+        stamp, names, q, qd, qdd = cv.joint_trajectory_arrays(last)
+        assert stamp > cv.time_to_ns(prev.header.stamp), topic
+        assert np.all(qd == 0.0) and np.all(qdd == 0.0), topic
+        assert np.all(np.isfinite(q)) and np.any(q != 0.0), topic
+        js = states.get(cv.time_to_ns(prev.header.stamp))
+        if topic == c.LEG_COMMAND.name and js is not None:  # gait_player's last input
+            measured = dict(zip(js.name, js.position, strict=True))
+            np.testing.assert_array_equal(q, [measured[n] for n in names], err_msg=topic)
+    accel = msgs[c.ZMP_MASS_ACCEL.name][-1].vector
+    assert (accel.x, accel.y, accel.z) == (0.0, 0.0, 0.0)
+
+
+def test_controller_restarted_in_real_time_resumes(tmp_path, listener):
+    """gse_node killed and started again (a quick start): /rppp stops, is held, resumes."""
+    spin_until, seen = listener
+    # held RPPP, walking legs: the robot may fall meanwhile; the run goes on regardless
+    walk = Walk(
+        tmp_path / "bag", "--duration", "30", "--clock", "realtime", "--stop-after-fall", "-1"
+    )
+    assert spin_until(lambda: min(seen["leg"], seen["rppp"]) >= 50, 120.0), walk.text()
+    argv = walk.kill("gse_node")
+    with open(tmp_path / "restarted.log", "wb") as log:
+        restarted = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        # the restarted node answers the robot again (the killed one sends nothing), and
+        # zmp_controller, which needs its laws, sends the robot RPPP commands again
+        n = seen["gse"]
+        assert spin_until(lambda: seen["gse"] >= n + 100, 120.0), "no restarted gse_node"
+        m = seen["rppp"]
+        assert spin_until(lambda: seen["rppp"] >= m + 100, 120.0), "no /rppp after restart"
+        sim_pid = walk.node("sim_node")[0]
+    finally:
+        if walk.proc.poll() is None:
+            os.kill(walk.node("sim_node")[0], signal.SIGINT)  # ends the run: "aborted"
+        walk.wait()
+        try:
+            restarted.wait(timeout=30)
+        finally:
+            if restarted.poll() is None:
+                restarted.kill()
+                restarted.wait()
+    assert sim_pid, "the graph was not restarted"
+    msgs = read_both(tmp_path / "bag")
+    # (the restarted node's answers were counted above: the killed one sends nothing)
+    # sim_node held the last /rppp command while it was missing, then applied new ones
+    sim = [s.message for s in statuses(msgs, "sim_node")]
+    rppp = c.RPPP_COMMAND.name
+    held = [i for i, m in enumerate(sim) if m.startswith(f"no {rppp} for ")]
+    assert held and "holding its last position" in sim[held[-1]], sim
+    assert f"{rppp} again" in sim[held[-1] + 1 :], sim
+
+
+def test_recorder_killed_leaves_a_bag_that_reindex_recovers(tmp_path, listener):
+    spin_until, seen = listener
+    bag = tmp_path / "bag"
+    walk = Walk(bag, "--duration", "0.6")
+    assert spin_until(lambda: seen["ticks"] >= 100, 120.0), walk.text()[-2000:]
+    walk.kill("recorder")
+    assert walk.wait() == 1
+    assert f"robian bag reindex {bag}" in walk.text()
+    assert not (bag / "metadata.yaml").exists()
+    assert "done: 300 ticks" in walk.log("sim_node"), "the run went on to its end"
+    proc = subprocess.run(
+        [str(ROBIAN), "bag", "reindex", str(bag)], capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 0, proc.stderr
+    msgs = read_both(bag)
+    stamps = [cv.time_to_ns(m.header.stamp) for m in msgs[c.JOINT_STATES.name]]
+    assert stamps == sorted(stamps) and stamps[0] == 0
