@@ -38,6 +38,11 @@ ROBIAN = REPO / ".venv" / "bin" / "robian"
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
+#: Real-time runs: ended by the test. 100 Hz control, so that the graph keeps up with
+#: wall time on a loaded 2-core machine (at 500 Hz zmp_controller falls behind, see
+#: robian walk --clock realtime); the watchdogs' timeout is then 2.5 periods.
+REALTIME = ("--duration", "30", "--clock", "realtime", "--rate", "100")
+
 
 class Walk:
     """`robian walk` as a process, its node processes found by name."""
@@ -179,7 +184,7 @@ def test_controller_killed_in_lockstep_aborts_the_run(tmp_path, listener, victim
 
 def test_sim_killed_in_real_time_controllers_hold_and_report(tmp_path, listener):
     spin_until, seen = listener
-    walk = Walk(tmp_path / "bag", "--duration", "30.0", "--clock", "realtime")
+    walk = Walk(tmp_path / "bag", *REALTIME)
     # real time does not wait for the controllers: mid-run is when all three answer
     assert spin_until(lambda: min(seen["leg"], seen["rppp"]) >= 50, 120.0), walk.text()
     walk.kill("sim_node")
@@ -193,7 +198,9 @@ def test_sim_killed_in_real_time_controllers_hold_and_report(tmp_path, listener)
     msgs = read_both(tmp_path / "bag")
     assert msgs[c.RUN_STATE.name][-1].data == "aborted"
     for node in ("gait_player", "gse_node", "zmp_controller"):
-        reports = statuses(msgs, node)
+        # as a /diagnostics subscriber got them (the recorder, lagging in real time,
+        # does not always have the last ones: see the report of issue 10)
+        reports = [s for s in seen["diagnostics"] if s.name == node]
         assert any("robot silent" in s.message for s in reports), node
         final = values(reports[-1])
         assert final["robot_silent"] == "true", (node, final)
@@ -220,9 +227,7 @@ def test_controller_restarted_in_real_time_resumes(tmp_path, listener):
     """gse_node killed and started again (a quick start): /rppp stops, is held, resumes."""
     spin_until, seen = listener
     # held RPPP, walking legs: the robot may fall meanwhile; the run goes on regardless
-    walk = Walk(
-        tmp_path / "bag", "--duration", "30", "--clock", "realtime", "--stop-after-fall", "-1"
-    )
+    walk = Walk(tmp_path / "bag", *REALTIME, "--stop-after-fall", "-1")
     assert spin_until(lambda: min(seen["leg"], seen["rppp"]) >= 50, 120.0), walk.text()
     argv = walk.kill("gse_node")
     with open(tmp_path / "restarted.log", "wb") as log:
