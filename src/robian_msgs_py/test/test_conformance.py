@@ -226,6 +226,9 @@ BAD_ROBOTS = {
         "estop ignores commands": f"under {c.ESTOP.name} true, {c.RPPP_JOINTS[1]} moved 0.0",
         f"frame {c.IMU.name}": f"header.frame_id 'imu'; contract {c.FRAME_IMU!r}",
     },
+    "ignores_commands": {  # the estop checks are skipped: nothing to stop
+        "obeys commands": f"{c.RPPP_JOINTS[1]} covered 0 % of a 0.02 step",
+    },
     "nan,non_monotonic,wrong_order": {
         f"finite {c.JOINT_STATES.name}": f"position of {c.leg_joints('left')[3]} is nan",
         "joint names": f"index 0 is {c.LEG_JOINTS[1]!r}, contract {c.LEG_JOINTS[0]!r}",

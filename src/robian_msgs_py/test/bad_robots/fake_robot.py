@@ -18,6 +18,7 @@ Faults (each one deliberate contract violation):
   non_monotonic   every 40th stamp goes one period back in time
   wrong_frame     /imu carries frame_id "imu" instead of contract.FRAME_IMU
   best_effort     /joint_states is published best effort (the contract: reliable)
+  ignores_commands the joint commands are received (lockstep goes on) and not executed
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ FAULTS = (
     "non_monotonic",
     "wrong_frame",
     "best_effort",
+    "ignores_commands",
 )
 TAU_FOLLOW = 0.03  # [s] first-order lag of the joints behind their command
 TAU_DAMP = 0.02  # [s] decay of the joint speeds under the emergency stop
@@ -103,7 +105,7 @@ class FakeRobot:
     def on_command(self, topic: str, msg) -> None:
         stamp, names, q, _, _ = cv.joint_trajectory_arrays(msg)
         self.got[topic] = stamp
-        if self.estop:
+        if self.estop or "ignores_commands" in self.faults:
             return
         for n, v in zip(names, q, strict=True):
             if n in self.index:
