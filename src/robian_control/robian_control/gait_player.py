@@ -100,10 +100,11 @@ class GaitPlayerNode(Node):
             self.started = True
         targets = self.player.targets(stamp * 1e-9)
         if not self.leg_correction:
-            self._publish(stamp, targets)
+            self._publish(stamp, targets, rt.latency_since(info, t_in))
             return
         slot = self._pending.setdefault(stamp, {})
         slot["targets"] = targets
+        slot["received"] = (info, t_in)
         self._try(stamp)
 
     def _on_correction(self, msg) -> None:
@@ -113,7 +114,7 @@ class GaitPlayerNode(Node):
 
     def _try(self, stamp: int) -> None:
         slot = self._pending[stamp]
-        if len(slot) < 2:
+        if "targets" not in slot or "correction" not in slot:
             return
         del self._pending[stamp]
         for s in [s for s in self._pending if s < stamp]:  # ticks the sim has moved past
@@ -126,14 +127,15 @@ class GaitPlayerNode(Node):
         for n, v in zip(names, dq, strict=True):
             q[index[n]] += v
         targets[contract.LEG_COMMAND.name] = JointTargets(leg.names, q, leg.qd, leg.qdd)
-        self._publish(stamp, targets)
+        # latency from the robot's tick, the input the laws answer (the correction follows it)
+        self._publish(stamp, targets, rt.latency_since(*slot["received"]))
 
-    def _publish(self, stamp: int, targets: dict) -> None:
+    def _publish(self, stamp: int, targets: dict, latency_s) -> None:
         for topic, tg in targets.items():
             publish_reliably(
                 self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd)
             )
-        if self.latency.record(rt.latency_since(info, t_in)):
+        if self.latency.record(latency_s):
             self._diagnostics()
 
     def _on_robot_silent(self, silence_s: float) -> None:
