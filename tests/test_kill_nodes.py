@@ -21,6 +21,7 @@ Every bag is read with the independent readers (mcap + mcap_ros2, and rosbags).
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import time
@@ -165,19 +166,22 @@ def values(status) -> dict[str, str]:
 )
 def test_controller_killed_in_lockstep_aborts_the_run(tmp_path, listener, victim, missing):
     spin_until, seen = listener
-    walk = Walk(tmp_path / "bag", "--duration", "1.0", "--lockstep-timeout", "1.0")
+    walk = Walk(tmp_path / "bag", "--duration", "1.0", "--lockstep-timeout", "3.0")
     assert spin_until(lambda: seen["ticks"] >= 50, 120.0), walk.text()[-2000:]
     walk.kill(victim)
     assert walk.wait() == 1, walk.text()[-3000:]
     sim_log = walk.log("sim_node")
-    assert f"lockstep: no command on {missing} for tick" in sim_log, sim_log[-2000:]
+    # with the leg correction on, a dead GSE or ZMP controller also starves the legs,
+    # so the missing topics are a list that must name the victim's output
+    missing_line = re.search(r"lockstep: no command on (.*) for tick", sim_log)
+    assert missing_line and missing in missing_line.group(1).split(", "), sim_log[-2000:]
     assert "is the controller running?" in sim_log
     assert "Traceback" not in walk.text() + sim_log
     assert (tmp_path / "bag" / "metadata.yaml").exists(), "the recorder closed the bag"
     msgs = read_both(tmp_path / "bag")
     assert [m.data for m in msgs[c.RUN_STATE.name]] == ["running", "aborted"]
     last = statuses(msgs, "sim_node")[-1]
-    assert last.level == 2 and f"no command on {missing}" in last.message
+    assert last.level == 2 and "no command on" in last.message and missing in last.message
     n = len(msgs[c.JOINT_STATES.name])
     assert 50 <= n < 501, "killed mid-run: it never reached the end"
 
