@@ -4,8 +4,9 @@ What the others must do:
 - a controller killed in lockstep (gait_player, gse_node, zmp_controller): sim_node
   stops with a clear error naming the command that did not come, run_state
   "aborted", the bag closed and readable;
-- sim_node killed in real time: the controllers report the robot silent on
-  /diagnostics and their last commands are safe ones (legs: the last measured
+- sim_node killed in real time (100 Hz, so that the graph keeps up with wall time
+  here): the controllers report the robot silent on /diagnostics (as a subscriber
+  hears them) and their last commands in the bag are safe ones (legs: the last measured
   position at rest; RPPP: held, zero mass accelerations); robian walk says so
   and ends the run ("aborted"), the bag closed;
 - gait_player killed in real time and started again: sim_node holds the last

@@ -244,7 +244,9 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
                 [str(find_executable("robian_control", "zmp_controller")), *ros_args(zmp)],
             )
         )
-    sim_params["expected_subscribers"] = subscribers
+    # + robian walk's own listener (Progress: robot time of an external robot), so
+    # that it never stands in for the recorder when the simulator counts readers
+    sim_params["expected_subscribers"] = subscribers + 1
     two = [c.TORSO_WRENCH, c.IMU, c.FOOT_CONTACT_LEFT, c.FOOT_CONTACT_RIGHT]
     sim_params["expected_readers"] = (
         [f"{t.name}:{2 if model == 'robian16' else 1}" for t in two]
