@@ -146,3 +146,15 @@ def test_timing_lines_from_diagnostics():
     assert "missed 1 of 3" in lines[0] and "robot silent" not in lines[0]
     assert lines[1].startswith("real time        RTF ")
     assert rt.hold_stamp(1_000_000, 0.012) == 13_000_000
+
+
+def test_real_time_streams_keep_last_and_lockstep_keeps_all():
+    from robian_msgs_py import contract as c
+
+    assert rt.stream_topic(c.JOINT_STATES, "lockstep") is c.JOINT_STATES
+    live = rt.stream_topic(c.JOINT_STATES, "realtime")
+    assert (live.name, live.type) == (c.JOINT_STATES.name, c.JOINT_STATES.type)
+    assert (live.qos.history, live.qos.depth) == ("keep_last", rt.REALTIME_DEPTH)
+    # still what every contract reader asks for: reliable, volatile
+    assert (live.qos.reliability, live.qos.durability) == ("reliable", "volatile")
+    assert rt.stream_topic(c.RUN_STATE, "realtime") is c.RUN_STATE  # events stay latched
