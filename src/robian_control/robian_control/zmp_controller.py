@@ -189,6 +189,9 @@ class ZmpControllerNode(Node):
         slot[topic] = msg
         if len(slot) == len(INPUTS) + 1:
             del self.pending[stamp]
+            if self.watchdog.silent:  # a late tick of a silent robot: the hold stands
+                self.dropped += 1
+                return
             self._control(stamp, slot)
             stale = [s for s in self.pending if s < stamp]
             for s in stale:

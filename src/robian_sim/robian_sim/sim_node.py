@@ -412,10 +412,16 @@ class SimNode(Node):
             executor.spin_once(timeout_sec=min(remaining, 0.1))
 
     def flush(self, timeout_s: float = 5.0) -> None:
-        """Wait until subscribers have acknowledged what was published (reliable QoS)."""
+        """Wait until subscribers have acknowledged what was published (reliable QoS).
+
+        timeout_s [s] is for all publishers together: a reader that was killed never
+        acknowledges, and every publisher it was matched with would wait in full.
+        """
+        deadline = time.monotonic() + timeout_s
         for pub in self.pub.values():
+            left = max(0.05, deadline - time.monotonic())
             try:
-                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=timeout_s))
+                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=left))
             except Exception:  # noqa: BLE001 - best effort at shutdown
                 pass
 
