@@ -180,6 +180,8 @@ class ZmpControllerNode(Node):
         )
 
     def _on_input(self, topic: str, msg, info=None) -> None:
+        if not self.pubs:  # real time: the robot runs before our publishers exist
+            return
         if topic == contract.JOINT_STATES.name:
             self._last_js = msg
             if self.watchdog.feed() and self.pubs:
