@@ -196,6 +196,8 @@ class ZmpControllerNode(Node):
         )
 
     def _on_input(self, topic: str, msg, info=None) -> None:
+        if not self.pubs:  # real time: the robot runs before our publishers exist
+            return
         if topic == contract.JOINT_STATES.name:
             self._last_js = msg
             if self.watchdog.feed() and self.pubs:
@@ -205,6 +207,9 @@ class ZmpControllerNode(Node):
         slot[topic] = msg
         if len(slot) == len(INPUTS) + 1:
             del self.pending[stamp]
+            if self.watchdog.silent:  # a late tick of a silent robot: the hold stands
+                self.dropped += 1
+                return
             self._control(stamp, slot)
             stale = [s for s in self.pending if s < stamp]
             for s in stale:
