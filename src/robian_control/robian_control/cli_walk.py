@@ -112,7 +112,11 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     subscribers = 2  # the recorder and gait_player listen to /joint_states
     nodes: list[tuple[str, list[str]]] = []
     rec = find_executable("robian_msgs_py", "recorder")
-    nodes.append(("recorder", [str(rec), "-o", str(out), "--stop-on-run-state"]))
+    # sim time from the start: "auto" falls back to wall time when /clock is late (a
+    # slow start-up), and a bag's log times must not depend on how fast nodes start
+    nodes.append(
+        ("recorder", [str(rec), "-o", str(out), "--stop-on-run-state", "--time-source", "sim"])
+    )
     # Readers each publisher waits for at its first message (the recorder
     # is one of them), so that tick 0 is in the bag however slow discovery is.
     c = contract
@@ -183,6 +187,11 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     p.add_argument("--dt", type=float, default=contract.PHYSICS_DT, help="physics step [s]")
     p.add_argument("--out", type=Path, default=None, help="bag directory")
     p.add_argument("--json", type=Path, default=None, help="write the summary as JSON here")
+    p.add_argument(
+        "--composed",
+        action="store_true",
+        help="the node cores in this one process, wired directly without DDS (batch runs)",
+    )
     args = p.parse_args(argv)
     out = args.out or _default_out(args.scenario)
     if out.exists():
@@ -202,6 +211,10 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         f"{args.clock}), {total:.2f} s -> {out}",
         file=sys.stderr,
     )
+    if args.composed:  # the same reactions and bag, no processes (robian_control.composed)
+        from robian_control.composed import walk_composed
+
+        return walk_composed(args, out)
     procs: dict[str, NodeProcess] = {}
     progress = Progress(total)
     wall0 = time.perf_counter()

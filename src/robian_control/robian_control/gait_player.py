@@ -12,9 +12,8 @@ import sys
 
 from rclpy.node import Node
 
-from robian_control.player import PATTERNS, GaitPlayer
+from robian_control.player_tick import GaitPlayerTick
 from robian_msgs_py import contract
-from robian_msgs_py import convert as cv
 from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
@@ -34,9 +33,9 @@ class GaitPlayerNode(Node):
         self.declare_parameter("gait_source", "normative")
         model = self.get_parameter("model").value
         pattern = self.get_parameter("pattern").value
-        if pattern not in PATTERNS:
-            raise ValueError(f"parameter 'pattern' = {pattern!r}; allowed: {', '.join(PATTERNS)}")
-        self.player = GaitPlayer(model, pattern, self.get_parameter("gait_source").value)
+        # the per-tick reaction, shared with the composed runner (robian_control.composed)
+        self.reaction = GaitPlayerTick(model, pattern, self.get_parameter("gait_source").value)
+        self.player = self.reaction.player
         self.create_subscription(
             contract.JOINT_STATES.msg_class,
             contract.JOINT_STATES.name,
@@ -56,20 +55,13 @@ class GaitPlayerNode(Node):
             for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND)
         }
         self.finished = False
-        self.started = False
         self.get_logger().info(
             f"{model}, pattern {pattern}, {self.player.duration:.2f} s schedule"
         )
 
     def _on_state(self, msg) -> None:
-        stamp = cv.time_to_ns(msg.header.stamp)
-        if not self.started:
-            self.player.start_from(stamp * 1e-9, dict(zip(msg.name, msg.position, strict=True)))
-            self.started = True
-        for topic, tg in self.player.targets(stamp * 1e-9).items():
-            publish_reliably(
-                self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd)
-            )
+        for topic, cmd in self.reaction.on_state(msg):
+            publish_reliably(self.pubs[topic], cmd)
 
     def _on_run_state(self, msg) -> None:
         if msg.data in contract.RUN_STATE_FINAL:

@@ -10,31 +10,19 @@ tick k), runs robian_control.balance.BalanceController, and publishes /zmp,
 from __future__ import annotations
 
 import sys
-import time
 
-import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from robian_control.balance import BalanceController, FootKinematics, PatternReference
 from robian_control.zmp import MassLawGains
+from robian_control.zmp_tick import INPUTS, ZmpTick, build_balance_controller
 from robian_msgs_py import contract
-from robian_msgs_py import convert as cv
 from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
     publish_reliably,
 )
-
-INPUTS = (
-    contract.JOINT_STATES,
-    contract.IMU,
-    contract.FOOT_CONTACT_LEFT,
-    contract.FOOT_CONTACT_RIGHT,
-    contract.GSE_COMMAND,
-)
-
 
 OUTPUTS = (
     contract.ZMP,
@@ -61,33 +49,17 @@ class ZmpControllerNode(Node):
         self.declare_parameter("gait_source", "normative")
         self.declare_parameter("params_file", "")
         gp = self.get_parameter
-        from robian_sim import models
-        from robian_sim.params import load_params, rppp_params
-
-        params = load_params(gp("params_file").value or None)
-        rp = rppp_params(params)
-        model = models.build_model("robian16", params=params)
-        kinematics = FootKinematics(model)
-        pattern = PatternReference(
-            self._pattern(gp("gait_source").value), kinematics.sole_from_ankle
-        )
         gains = MassLawGains(k_zmp=gp("k_zmp").value, k_p=gp("k_p").value, k_v=gp("k_v").value)
-        self.core = BalanceController(
-            kinematics,
-            pattern,
-            strokes={
-                "rppp_slide_x": rp.stroke_x,
-                "rppp_slide_y": rp.stroke_y,
-                "rppp_slide_z": rp.stroke_z,
-            },
-            dt=1.0 / float(gp("control_rate").value),
-            cutoff_hz=float(gp("cutoff_hz").value),
-            gains=gains,
-            enabled=bool(gp("zmp_enabled").value),
+        self.core = build_balance_controller(
+            gp("params_file").value or None,
+            gp("gait_source").value,
+            float(gp("control_rate").value),
+            float(gp("cutoff_hz").value),
+            gains,
+            bool(gp("zmp_enabled").value),
         )
-        self.pending: dict[int, dict[str, object]] = {}
-        self.dropped = 0
-        self.latency: list[float] = []
+        # the per-tick reaction, shared with the composed runner (robian_control.composed)
+        self.reaction = ZmpTick(self.core)
         for t in INPUTS:
             self.create_subscription(
                 t.msg_class, t.name, lambda m, n=t.name: self._on_input(n, m), t.qos.to_rclpy()
@@ -119,75 +91,13 @@ class ZmpControllerNode(Node):
         }
         self._ready_timer.cancel()
 
-    @staticmethod
-    def _pattern(gait_source: str):
-        from robian_control.pattern import retarget
-        from robian_sim.gait import load_gait
-
-        return retarget(load_gait(gait_source))
-
     def _on_run_state(self, msg) -> None:
         if msg.data in contract.RUN_STATE_FINAL:
             self.finished = True
 
     def _on_input(self, topic: str, msg) -> None:
-        stamp = cv.time_to_ns(msg.header.stamp)
-        slot = self.pending.setdefault(stamp, {"t0": time.perf_counter()})
-        slot[topic] = msg
-        if len(slot) == len(INPUTS) + 1:
-            del self.pending[stamp]
-            self._control(stamp, slot)
-            stale = [s for s in self.pending if s < stamp]
-            for s in stale:
-                del self.pending[s]
-            self.dropped += len(stale)
-
-    def _control(self, stamp: int, slot: dict) -> None:
-        js = slot[contract.JOINT_STATES.name]
-        imu_q, _, _ = cv.imu_arrays(slot[contract.IMU.name])
-        feet = {
-            "left": cv.wrench_array(slot[contract.FOOT_CONTACT_LEFT.name]),
-            "right": cv.wrench_array(slot[contract.FOOT_CONTACT_RIGHT.name]),
-        }
-        _, gnames, gq, gqd, gqdd = cv.joint_trajectory_arrays(slot[contract.GSE_COMMAND.name])
-        out = self.core.update(
-            stamp * 1e-9, js.name, np.asarray(js.position), imu_q, feet, gnames, gq, gqd, gqdd
-        )
-        # The walking pattern's frame, located by leg odometry on the planned
-        # footholds (REP-105 odom: continuous, may drift from the true world).
-        frame = contract.FRAME_ODOM
-        if out.zmp is not None:
-            publish_reliably(self.pubs[contract.ZMP.name], cv.point_msg(stamp, frame, out.zmp))
-        if out.zmp_filtered is not None:
-            publish_reliably(
-                self.pubs[contract.ZMP_FILTERED.name], cv.point_msg(stamp, frame, out.zmp_filtered)
-            )
-        publish_reliably(
-            self.pubs[contract.ZMP_MASS_ACCEL.name], cv.vector3_msg(stamp, frame, out.mass_accel)
-        )
-        publish_reliably(
-            self.pubs[contract.RPPP_COMMAND.name],
-            cv.joint_trajectory_msg(stamp, out.rppp_names, out.rppp_q, out.rppp_qd, out.rppp_qdd),
-        )
-        self.latency.append(time.perf_counter() - slot["t0"])
-        if len(self.latency) >= 250:
-            lat = np.array(self.latency) * 1e6
-            self.latency.clear()
-            publish_reliably(
-                self.pubs[contract.DIAGNOSTICS.name],
-                cv.diagnostic_msg(
-                    stamp,
-                    "zmp_controller",
-                    {
-                        "latency_p50_us": f"{np.percentile(lat, 50):.0f}",
-                        "latency_p99_us": f"{np.percentile(lat, 99):.0f}",
-                        "latency_max_us": f"{lat.max():.0f}",
-                        "stroke_clamps": self.core.clamp_count,
-                        "dropped_ticks": self.dropped,
-                        "zmp_enabled": self.core.enabled,
-                    },
-                ),
-            )
+        for name, out in self.reaction.on_input(topic, msg):
+            publish_reliably(self.pubs[name], out)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -25,23 +25,19 @@ from __future__ import annotations
 import sys
 import time
 
-import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from robian_gse.gse import Gse, GseConfig
+from robian_gse.gse_tick import NODE_NAME, GseTick, build_gse, default_parameters
 from robian_msgs_py import contract
-from robian_msgs_py import convert as cv
 from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
     publish_reliably,
 )
-from robian_sim.params import load_params, rppp_params
 
-NODE_NAME = "gse_node"
 PARAMETERS = (
     "params_file",
     "body_mass",
@@ -66,60 +62,21 @@ class GseNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        d = GseConfig()
-        self.declare_parameter("params_file", "")
-        self.declare_parameter("body_mass", 0.0)
-        self.declare_parameter("control_rate", contract.CONTROL_RATE_HZ)
-        self.declare_parameter("centring_omega", d.centring_omega)
-        self.declare_parameter("centring_zeta", d.centring_zeta)
-        self.declare_parameter("centre_yaw", d.centre_yaw)
-        self.declare_parameter("force_bound", d.force_bound)
-        self.declare_parameter("moment_bound", d.moment_bound)
-        self.declare_parameter("interpolation", d.interpolation)
-        self.declare_parameter("tare_weight", d.tare_weight)
-        self.declare_parameter("q0", [0.0, 0.0, 0.0, 0.0])
-        self.declare_parameter("static_start", True)
-        self.declare_parameter("diagnostics_every", 250)
-        self.declare_parameter("input_timeout", 2.0)
-        self.declare_parameter("exit_on_done", True)
+        for name, value in default_parameters().items():
+            self.declare_parameter(name, value)
         p = {n: self.get_parameter(n).value for n in PARAMETERS}
-
-        rate = float(p["control_rate"])
-        if not 0.1 <= rate <= 1e5:
-            raise ValueError(f"control_rate = {rate} Hz is outside [0.1, 1e5]")
-        config = GseConfig(
-            dt=1.0 / rate,
-            centring_omega=float(p["centring_omega"]),
-            centring_zeta=float(p["centring_zeta"]),
-            centre_yaw=bool(p["centre_yaw"]),
-            force_bound=float(p["force_bound"]),
-            moment_bound=float(p["moment_bound"]),
-            interpolation=str(p["interpolation"]),
-            tare_weight=bool(p["tare_weight"]),
-        )
-        data = load_params(p["params_file"] or None)
-        # The same RPPP as the simulated one: robian_sim builds it from this file and the
-        # body mass of the run (the upper part's mass scales with it).
-        mass = float(p["body_mass"])
-        self.params = rppp_params(data, body_mass=mass if mass > 0.0 else None)
-        q0 = np.asarray(p["q0"], dtype=float)
-        if q0.shape != (4,):
-            raise ValueError(f"q0 must have 4 values (RPPP_JOINTS), got {p['q0']!r}")
-        self.gse = Gse(self.params, config, q0, static_start=bool(p["static_start"]))
-        self.diag_every = int(p["diagnostics_every"])
-        if self.diag_every < 1:
-            raise ValueError(f"diagnostics_every = {self.diag_every} must be >= 1")
+        # the per-tick reaction, shared with the composed runner (robian_control.composed)
+        self.reaction = GseTick(build_gse(p), int(p["diagnostics_every"]))
+        self.gse = self.reaction.gse
+        self.params = self.gse.params
+        config = self.gse.config
+        rate = 1.0 / config.dt
         self.input_timeout = float(p["input_timeout"])
         self.exit_on_done = bool(p["exit_on_done"])
 
         self.finished = False
-        self.input_timeouts = 0
         self._last_wall: float | None = None
         self._timed_out = False
-        self._latency: list[float] = []
-        self._latency_max = 0.0
-        self._last_stamp = 0
-        self._rejections_reported = 0
 
         self.create_subscription(
             contract.TORSO_WRENCH.msg_class,
@@ -149,30 +106,13 @@ class GseNode(Node):
         )
 
     # ------------------------------------------------------------------
-    def _rejected_total(self) -> int:
-        c = self.gse.counters
-        return c.rejected_nonfinite + c.rejected_bound + c.rejected_stamp
-
     def _on_wrench(self, msg) -> None:
-        t0 = time.perf_counter()
         self._last_wall = time.monotonic()
         self._timed_out = False
-        stamp = cv.time_to_ns(msg.header.stamp)
-        out = self.gse.step(stamp, cv.wrench_array(msg))
-        if out is not None:
+        for topic, out in self.reaction.on_wrench(msg):
             publish_reliably(
-                self.pub_cmd,
-                cv.joint_trajectory_msg(stamp, contract.RPPP_JOINTS, out.q, out.qd, out.qdd),
+                self.pub_cmd if topic == contract.GSE_COMMAND.name else self.pub_diag, out
             )
-            self._last_stamp = stamp
-        lat = time.perf_counter() - t0
-        self._latency.append(lat)
-        self._latency_max = max(self._latency_max, lat)
-        if self._rejected_total() != self._rejections_reported:
-            self._rejections_reported = self._rejected_total()
-            self.publish_diagnostics(level=1, message="rejected input(s), last valid one held")
-        elif self.gse.counters.ticks % self.diag_every == 0:
-            self.publish_diagnostics()
 
     def _on_run_state(self, msg) -> None:
         if msg.data in contract.RUN_STATE_FINAL and self.exit_on_done:
@@ -184,30 +124,14 @@ class GseNode(Node):
             return
         if time.monotonic() - self._last_wall > self.input_timeout:
             self._timed_out = True
-            self.input_timeouts += 1
+            self.reaction.input_timeouts += 1
             self.publish_diagnostics(
                 level=1, message=f"no /torso/wrench for {self.input_timeout:g} s"
             )
 
     def publish_diagnostics(self, level: int = 0, message: str = "") -> None:
         """Publish the counters on /diagnostics (level 0 OK, 1 WARN)."""
-        c = self.gse.counters
-        values: dict[str, object] = dict(c.as_dict())
-        values["rejected_inputs"] = self._rejected_total()
-        values["input_timeouts"] = self.input_timeouts
-        values["weight_mismatch_N"] = f"{self.gse.weight_mismatch_N:.6g}"
-        lat = np.array(self._latency) * 1e6 if self._latency else np.zeros(1)
-        values["latency_p50_us"] = f"{np.percentile(lat, 50):.0f}"
-        values["latency_max_us"] = f"{self._latency_max * 1e6:.0f}"
-        self._latency.clear()
-        if level == 0 and (c.clamps or self._rejected_total() or self.input_timeouts):
-            level = 1
-        publish_reliably(
-            self.pub_diag,
-            cv.diagnostic_msg(
-                self._last_stamp, NODE_NAME, values, level=level, message=message or "ok"
-            ),
-        )
+        publish_reliably(self.pub_diag, self.reaction.diagnostics_msg(level, message))
 
 
 def _executor():

@@ -53,9 +53,7 @@ from robian_msgs_py import contract
 from robian_msgs_py.bag.msgdefs import DefinitionNotFound, message_definition
 from robian_msgs_py.bag.qos import qos_dict_from_rclpy, qos_dict_from_spec
 from robian_msgs_py.bag.writer import BagWriter
-
-#: Stamps within this of the wall clock are wall time [ns]; sim time starts near 0.
-WALL_NEAR_NS = 86_400 * 1_000_000_000
+from robian_msgs_py.record_core import WALL_NEAR_NS, log_time_ns, write_message  # noqa: F401
 
 
 def has_leading_stamp(type_name: str) -> bool:
@@ -365,33 +363,14 @@ class Recorder:
         st.last_seq = seq  # a smaller number: a new publisher (restart), not a loss
 
     def _log_time(self, st: TopicState, data: bytes, recv: int) -> int:
-        if self.mode == "wall":
-            return recv
-        clock = self.clock_ns if self.clock_ns is not None else 0
-        if st.stamped:
-            stamp = cdr_stamp_ns(data)
-            # A node that stamps with wall time while /clock runs sim time (forgot
-            # use_sim_time) would put its messages decades away: take /clock then.
-            # (Not a distance to the latest /clock: under load one topic's backlog is
-            # taken seconds ahead of another's.)
-            wall_stamp = abs(stamp - recv) < WALL_NEAR_NS < abs(clock - recv)
-            # A zero stamp is sim time 0, the first tick of a run: giving it the
-            # latest /clock instead made the bag depend on delivery order.
-            if stamp >= 0 and not wall_stamp:
-                return stamp
-        return clock
+        # shared with the composed runner (robian_control.composed)
+        stamp = cdr_stamp_ns(data) if st.stamped else None
+        return log_time_ns(self.mode, self.clock_ns, stamp, recv)
 
     def _write(self, st: TopicState, data: bytes, info: dict, recv: int) -> None:
         if not self.writer.has_topic(st.name):
             self._add_topic(st)
-        src = int(info.get("source_timestamp", 0) or 0)
-        self.writer.write(
-            st.name,
-            data,
-            self._log_time(st, data, recv),
-            publish_time_ns=src or recv,
-            sequence=max(0, int(info.get("publication_sequence_number", 0) or 0)),
-        )
+        write_message(self.writer, st.name, data, self._log_time(st, data, recv), info, recv)
 
     def _add_topic(self, st: TopicState) -> None:
         pubs = self.node.get_publishers_info_by_topic(st.name)

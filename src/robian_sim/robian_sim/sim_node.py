@@ -21,7 +21,6 @@ import signal
 import sys
 import time
 
-import numpy as np
 import rclpy
 import rclpy.signals
 from rclpy.node import Node
@@ -36,9 +35,7 @@ from robian_msgs_py.publishing import (
     publish_reliably,
 )
 from robian_sim.sim_core import Observation, SimulationError, build_simulation
-
-#: Diagnostics are published every this many ticks.
-DIAG_EVERY_TICKS = 50
+from robian_sim.sim_tick import DIAG_EVERY_TICKS, SimTick  # noqa: F401 - re-exported
 
 
 class SimNode(Node):
@@ -82,6 +79,15 @@ class SimNode(Node):
         duration = float(self.get_parameter("duration").value)
         self.duration = duration if duration > 0 else float(self.gait.duration)
         self.n_ticks = round(self.duration * rate)
+        # the per-tick reaction, shared with the composed runner (robian_control.composed)
+        self.reaction = SimTick(
+            self.sim,
+            self.gait,
+            self.duration,
+            float(self.get_parameter("stop_after_fall").value),
+            self.clock_mode,
+        )
+        self.pending = self.reaction.pending
         self.timeout = float(self.get_parameter("lockstep_timeout").value)
 
         default_cmds = (
@@ -111,9 +117,6 @@ class SimNode(Node):
                 contract.DIAGNOSTICS,
             )
         }
-        self.pending: dict[str, tuple[int, list[str], np.ndarray, np.ndarray]] = {}
-        self.rejected = 0
-        self.reject_reasons: dict[str, int] = {}
         for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND, contract.RPPP_COMMAND):
             self.create_subscription(
                 t.msg_class, t.name, lambda msg, n=t.name: self._on_command(n, msg), qos[t.name]
@@ -121,8 +124,6 @@ class SimNode(Node):
         self.create_subscription(
             contract.ESTOP.msg_class, contract.ESTOP.name, self._on_estop, qos[contract.ESTOP.name]
         )
-        self.fell_at: float | None = None
-        self.step_cost_s = 0.0
         self.wall_start = 0.0
         self.late_ticks = 0  # realtime: ticks that started after their deadline
         self.throttled = 0  # publishes retried while a reader's history was full
@@ -144,29 +145,8 @@ class SimNode(Node):
         return load_gait(source)
 
     # -------------------------------------------------------------- commands
-    def _reject(self, reason: str) -> None:
-        self.rejected += 1
-        self.reject_reasons[reason] = self.reject_reasons.get(reason, 0) + 1
-
     def _on_command(self, topic: str, msg) -> None:
-        try:
-            stamp, names, q, qd, _ = cv.joint_trajectory_arrays(msg)
-        except ValueError:
-            self._reject("empty")
-            return
-        if len(q) != len(names) or len(qd) != len(names):
-            self._reject("size")
-            return
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            self._reject("nan")
-            return
-        if any(n not in self.sim._act_of_joint for n in names):
-            self._reject("joint_names")
-            return
-        if self.clock_mode == "lockstep" and stamp != self.sim.time_ns:
-            self._reject("stamp")
-            return
-        self.pending[topic] = (stamp, names, q, qd)
+        self.reaction.accept_command(topic, msg)
 
     def _on_estop(self, msg) -> None:
         self.sim.set_estop(bool(msg.data))
@@ -177,73 +157,15 @@ class SimNode(Node):
         self.throttled += publish_reliably(pub, msg)
 
     def _publish_tick(self, obs: Observation) -> None:
-        t = obs.time_ns
-        p = self.pub
-        self._publish(p[contract.CLOCK.name], cv.clock_msg(t))
-        self._publish(
-            p[contract.JOINT_STATES.name],
-            cv.joint_state_msg(t, obs.joint_names, obs.q, obs.qd, obs.effort),
-        )
-        self._publish(
-            p[contract.IMU.name],
-            cv.imu_msg(t, contract.FRAME_IMU, obs.imu_quat_wxyz, obs.imu_gyro, obs.imu_accel),
-        )
-        self._publish(
-            p[contract.FOOT_CONTACT_LEFT.name],
-            cv.wrench_msg(t, contract.FRAME_LEFT_FOOT, obs.foot_wrench["left"]),
-        )
-        self._publish(
-            p[contract.FOOT_CONTACT_RIGHT.name],
-            cv.wrench_msg(t, contract.FRAME_RIGHT_FOOT, obs.foot_wrench["right"]),
-        )
-        self._publish(
-            p[contract.ODOM.name],
-            cv.odometry_msg(
-                t,
-                contract.FRAME_ODOM,
-                contract.FRAME_BASE,
-                obs.base_pos,
-                obs.base_quat_wxyz,
-                obs.base_linvel,
-                obs.base_angvel,
-            ),
-        )
-        if self.sim.embedded is not None:
-            q, qd, qdd = self._upper_laws(t * 1e-9)
-            self._publish(
-                p[contract.TORSO_WRENCH.name],
-                cv.wrench_msg(t, contract.FRAME_EMBEDDING, self.sim.embedded.wrench(q, qd, qdd)),
-            )
-        if obs.in_walk_wrench is not None:
-            self._publish(
-                p[contract.TORSO_WRENCH_IN_WALK.name],
-                cv.wrench_msg(t, contract.FRAME_EMBEDDING, obs.in_walk_wrench),
-            )
-
-    def _upper_laws(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if not hasattr(self, "_upper_idx"):
-            names = list(self.gait.joint_names)
-            self._upper_idx = np.array([names.index(n) for n in contract.UPPER_JOINTS])
-        q, qd, qdd = self.gait.evaluate(t)
-        i = self._upper_idx
-        return np.asarray(q)[i], np.asarray(qd)[i], np.asarray(qdd)[i]
+        for topic, msg in self.reaction.state_messages(obs):
+            self._publish(self.pub[topic], msg)
 
     def _publish_diagnostics(self, level: int = 0, message: str = "") -> None:
-        wall = time.perf_counter() - self.wall_start
-        sim_t = self.sim.time_ns * 1e-9
-        values = {
-            "ticks": self.sim.tick,
-            "sim_time_s": f"{sim_t:.6f}",
-            "real_time_factor": f"{(sim_t / wall) if wall > 0 else 0.0:.3f}",
-            "step_cost_us": f"{1e6 * self.step_cost_s / max(1, self.sim.tick):.1f}",
-            "rejected_commands": self.rejected,
-            "fell": self.fell_at is not None,
-            "fell_at_s": "" if self.fell_at is None else f"{self.fell_at:.4f}",
-            "clock_mode": self.clock_mode,
-            "late_ticks": self.late_ticks,
-            "throttled_publishes": self.throttled,
-        }
-        values.update({f"rejected_{k}": v for k, v in self.reject_reasons.items()})
+        values = self.reaction.diagnostic_values(
+            time.perf_counter() - self.wall_start,
+            late_ticks=self.late_ticks,
+            throttled_publishes=self.throttled,
+        )
         self._publish(
             self.pub[contract.DIAGNOSTICS.name],
             cv.diagnostic_msg(self.sim.time_ns, "sim_node", values, level, message, self.kind),
@@ -310,7 +232,6 @@ class SimNode(Node):
         self.sim.reset_standing()
         self._publish(self.pub[contract.ROBOT_DESCRIPTION.name], cv.string_msg(self.xml))
         period = 1.0 / self.sim.control_rate
-        stop_after_fall = float(self.get_parameter("stop_after_fall").value)
         try:
             self.wait_for_graph(executor)
             self.set_run_state("running")
@@ -318,13 +239,11 @@ class SimNode(Node):
             while True:
                 obs = self.sim.observe()
                 self._publish_tick(obs)
-                if self.sim.tick % DIAG_EVERY_TICKS == 0:
+                if self.reaction.diagnostics_due():
                     self._publish_diagnostics()
-                last = self.sim.tick >= self.n_ticks
-                if self.fell_at is not None and stop_after_fall >= 0:
-                    if self.sim.time_ns * 1e-9 - self.fell_at >= stop_after_fall:
-                        self.get_logger().warn(f"fell at {self.fell_at:.3f} s; run stopped")
-                        last = True
+                last = self.reaction.is_last()
+                if self.reaction.stopped_by_fall():
+                    self.get_logger().warn(f"fell at {self.reaction.fell_at:.3f} s; run stopped")
                 if self.clock_mode == "lockstep":
                     # The last state is answered too, so every tick of the bag has its
                     # commands and "done" follows them (the recorder closes on it).
@@ -340,16 +259,8 @@ class SimNode(Node):
                     while remaining > 0:
                         executor.spin_once(timeout_sec=remaining)
                         remaining = target - time.perf_counter()
-                for _, names, q, qd in self.pending.values():
-                    self.sim.apply_command(names, q, qd)
-                if self.clock_mode == "lockstep":
-                    self.pending.clear()
-                t0 = time.perf_counter()
-                self.sim.step()
-                self.step_cost_s += time.perf_counter() - t0
-                if self.fell_at is None and self.sim.fallen():
-                    self.fell_at = self.sim.time_ns * 1e-9
-                    self.get_logger().warn(f"the robot fell at t = {self.fell_at:.3f} s")
+                if self.reaction.advance():
+                    self.get_logger().warn(f"the robot fell at t = {self.reaction.fell_at:.3f} s")
         except (SimulationError, TimeoutError, PublishTimeout) as exc:
             self.get_logger().error(str(exc))
             self._publish_diagnostics(level=2, message=str(exc))
@@ -361,7 +272,7 @@ class SimNode(Node):
         self.get_logger().info(
             f"done: {self.sim.tick} ticks, {self.sim.time_ns * 1e-9:.3f} s simulated in "
             f"{wall:.2f} s (real-time factor {self.sim.time_ns * 1e-9 / wall:.2f})"
-            + ("" if self.fell_at is None else f", fell at {self.fell_at:.3f} s")
+            + ("" if self.reaction.fell_at is None else f", fell at {self.reaction.fell_at:.3f} s")
         )
         return 0
 

@@ -1,0 +1,296 @@
+"""The walk's node graph composed in one process: the node cores wired directly, no DDS.
+
+`robian walk --composed` runs the same reactions as the separate node processes
+(robian_sim.sim_tick.SimTick, robian_control.player_tick.GaitPlayerTick,
+robian_gse.gse_tick.GseTick, robian_control.zmp_tick.ZmpTick and the recorder's
+write path, robian_msgs_py.record_core), each message handed from the publishing
+core straight to the subscribing ones and serialised once, for the bag. In lockstep
+the DDS graph is a chain of pure reactions to stamped inputs, so both give the same
+bag: the same topics, payloads, log times and per-topic order (tests/test_composed.py
+compares them message by message). What differs is what depends on the process:
+/diagnostics (wall-clock rates and latencies, and the recorder's own status), the
+MCAP publish times (DDS source timestamps, wall clock here), and the order *between*
+topics within one tick, which DDS does not define.
+
+No rclpy context, node or executor is created: rclpy is used for its message
+serialisation only. For batch runs and parameter studies.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections import defaultdict, deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from robian_msgs_py import contract
+from robian_msgs_py import convert as cv
+from robian_msgs_py.bag.qos import qos_dict_from_spec
+from robian_msgs_py.bag.writer import BagWriter
+from robian_msgs_py.record_core import WireCdr, log_time_ns, write_message
+from robian_msgs_py.recorder import cdr_stamp_ns, has_leading_stamp
+
+#: A core's answer: the messages it publishes, (topic, message).
+Outputs = list[tuple[str, object]]
+
+
+class ComposedError(RuntimeError):
+    """A core did not answer a tick in the composed graph (the lockstep's timeout)."""
+
+
+class BagRecorder:
+    """The recorder's write path for messages handed over in-process.
+
+    out: the bag directory (created; must not exist or be empty). Each message is
+    serialised to the bytes a DDS publisher sends (rclpy's CDR made canonical by
+    robian_msgs_py.record_core.WireCdr) and written with the log time
+    of robian_msgs_py.record_core.log_time_ns in sim time; the offered QoS stored per
+    topic is the contract's (no DDS graph to ask).
+    """
+
+    def __init__(self, out: Path, compression: str = "none"):
+        from rclpy.serialization import serialize_message
+
+        self._serialize = serialize_message
+        self._wire = WireCdr()
+        self._types: dict[str, str] = {}
+        self.writer = BagWriter(out, compression=compression)
+        self.clock_ns: int | None = None
+        self._stamped: dict[str, bool] = {}
+        self._seq: dict[str, int] = defaultdict(int)
+        self.messages = 0
+
+    def record(self, topic: str, msg) -> None:
+        """Serialise and write one message."""
+        recv = time.time_ns()
+        if topic not in self._stamped:
+            spec = contract.TOPICS_BY_NAME[topic]
+            self._types[topic] = spec.type
+            self._stamped[topic] = has_leading_stamp(spec.type)
+            self.writer.add_topic(topic, spec.type, [qos_dict_from_spec(spec.qos)])
+        data = self._wire.wire(topic, self._types[topic], self._serialize(msg))
+        if topic == contract.CLOCK.name:
+            self.clock_ns = cdr_stamp_ns(data)
+        stamp = cdr_stamp_ns(data) if self._stamped[topic] else None
+        # one publisher per topic in-process: its n-th message is sequence n, as in DDS
+        self._seq[topic] += 1
+        info = {"publication_sequence_number": self._seq[topic]}
+        write_message(
+            self.writer, topic, data, log_time_ns("sim", self.clock_ns, stamp, recv), info, recv
+        )
+        self.messages += 1
+
+    def close(self) -> dict:
+        """Close the bag (summary, footer, metadata.yaml); returns its metadata."""
+        return self.writer.close(
+            custom_data={
+                "robian.recorder": "robian_control.composed",
+                "robian.time_source": "sim",
+                "robian.lost": "none",
+                "robian.unchecked": "none",
+            }
+        )
+
+
+class Bus:
+    """Topic -> subscribed reactions, delivered breadth first in publication order."""
+
+    def __init__(self, recorder: BagRecorder | None):
+        self.recorder = recorder
+        self.subs: dict[str, list[Callable[[object], Outputs | None]]] = defaultdict(list)
+
+    def subscribe(self, topic: str, reaction: Callable[[object], Outputs | None]) -> None:
+        """Call reaction(msg) for every message on topic; what it returns is published."""
+        self.subs[topic].append(reaction)
+
+    def publish(self, messages: Outputs) -> None:
+        """Record and deliver messages and, in turn, everything they cause."""
+        queue = deque(messages)
+        while queue:
+            topic, msg = queue.popleft()
+            if self.recorder is not None:
+                self.recorder.record(topic, msg)
+            for reaction in self.subs.get(topic, ()):
+                out = reaction(msg)
+                if out:
+                    queue.extend(out)
+
+
+@dataclass
+class ComposedRun:
+    """What a composed run did: ticks, simulated and wall time [s], fall, bag messages."""
+
+    status: int
+    ticks: int
+    sim_s: float
+    wall_s: float
+    fell_at_s: float | None
+    messages: int
+    error: str = ""
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated over wall time from tick 0."""
+        return self.sim_s / self.wall_s if self.wall_s > 0 else 0.0
+
+
+def run_composed(
+    out: Path | None,
+    scenario: str = "robian",
+    pattern: str = "retargeted",
+    zmp_enabled: bool = True,
+    duration: float = 0.0,
+    gait_source: str = "normative",
+    rate: float = contract.CONTROL_RATE_HZ,
+    dt: float = contract.PHYSICS_DT,
+    progress: Callable[[float, float], None] | None = None,
+) -> ComposedRun:
+    """Run the walk graph of `scenario` ("robian" | "human") composed, in lockstep.
+
+    out: the bag directory (None: no recording); pattern: "retargeted" | "human";
+    zmp_enabled: ZMP control on; duration [s] (0: the whole gait schedule);
+    gait_source: "normative" or a marker file; rate: control rate [Hz]; dt: physics
+    timestep [s]; progress(sim_t, rtf): called about once per simulated second.
+    The parameters and their defaults are those `robian walk` gives the node processes.
+    """
+    from robian_control.player_tick import GaitPlayerTick
+    from robian_sim.gait import load_gait
+    from robian_sim.params import load_params
+    from robian_sim.sim_core import SimulationError, build_simulation
+    from robian_sim.sim_tick import SimTick
+
+    if scenario not in ("robian", "human"):
+        raise ValueError(f"scenario must be robian|human, got {scenario!r}")
+    model = "robian16" if scenario == "robian" else "human25"
+    sim, xml = build_simulation(model, params=load_params(None), dt=dt, control_rate=rate)
+    gait = load_gait(gait_source)
+    length = duration if duration > 0 else float(gait.duration)
+    simtick = SimTick(sim, gait, length, stop_after_fall=0.5, clock_mode="lockstep")
+    recorder = BagRecorder(out) if out is not None else None
+    bus = Bus(recorder)
+
+    player = GaitPlayerTick(model, pattern, gait_source)
+    bus.subscribe(contract.JOINT_STATES.name, player.on_state)
+    commands = [contract.LEG_COMMAND.name]
+    gse = None
+    if model == "robian16":
+        from robian_control.zmp import MassLawGains
+        from robian_control.zmp_tick import INPUTS, ZmpTick, build_balance_controller
+        from robian_gse.gse_tick import GseTick, build_gse, default_parameters
+
+        gp = default_parameters()
+        gse = GseTick(build_gse({**gp, "control_rate": rate}), int(gp["diagnostics_every"]))
+        bus.subscribe(contract.TORSO_WRENCH.name, gse.on_wrench)
+        zmp = ZmpTick(
+            build_balance_controller(None, gait_source, rate, 10.0, MassLawGains(), zmp_enabled)
+        )
+        for t in INPUTS:
+            bus.subscribe(t.name, lambda m, n=t.name: zmp.on_input(n, m))
+        commands.append(contract.RPPP_COMMAND.name)
+    else:
+        commands.append(contract.UPPER_COMMAND.name)
+    for name in commands:
+        bus.subscribe(name, lambda m, n=name: simtick.accept_command(n, m))
+
+    sim.reset_standing()
+    bus.publish([(contract.ROBOT_DESCRIPTION.name, cv.string_msg(xml))])
+    bus.publish([(contract.RUN_STATE.name, cv.string_msg("running"))])
+    wall0 = time.perf_counter()
+    next_report = 1.0
+    status, error = 0, ""
+
+    def diagnostics(level: int = 0, message: str = "") -> None:
+        values = simtick.diagnostic_values(
+            time.perf_counter() - wall0, late_ticks=0, throttled_publishes=0
+        )
+        msg = cv.diagnostic_msg(sim.time_ns, "sim_node", values, level, message, sim.kind)
+        bus.publish([(contract.DIAGNOSTICS.name, msg)])
+
+    try:
+        while True:
+            bus.publish(simtick.state_messages(sim.observe()))
+            if simtick.diagnostics_due():
+                diagnostics()
+            last = simtick.is_last()
+            missing = [t for t in commands if t not in simtick.pending]
+            if missing:
+                raise ComposedError(
+                    f"lockstep: no command on {', '.join(missing)} for tick {sim.tick} "
+                    f"(t = {sim.time_ns * 1e-9:.4f} s); rejected commands: "
+                    f"{simtick.reject_reasons or 'none'}"
+                )
+            if last:
+                break
+            simtick.advance()
+            if progress is not None and sim.time_ns * 1e-9 >= next_report:
+                next_report += 1.0
+                wall = time.perf_counter() - wall0
+                progress(sim.time_ns * 1e-9, sim.time_ns * 1e-9 / wall if wall > 0 else 0.0)
+    except (SimulationError, ComposedError) as exc:
+        status, error = 1, str(exc)
+        diagnostics(level=2, message=error)
+        bus.publish([(contract.RUN_STATE.name, cv.string_msg("aborted"))])
+    wall = time.perf_counter() - wall0
+    if status == 0:
+        diagnostics(message="done")
+        bus.publish([(contract.RUN_STATE.name, cv.string_msg("done"))])
+    if gse is not None:  # gse_node reports once more when the run ends
+        state = "done" if status == 0 else "aborted"
+        bus.publish([(contract.DIAGNOSTICS.name, gse.diagnostics_msg(message=f"run {state}"))])
+    if recorder is not None:
+        recorder.close()
+    return ComposedRun(
+        status=status,
+        ticks=sim.tick,
+        sim_s=sim.time_ns * 1e-9,
+        wall_s=wall,
+        fell_at_s=simtick.fell_at,
+        messages=recorder.messages if recorder is not None else 0,
+        error=error,
+    )
+
+
+def walk_composed(args, out: Path) -> int:
+    """`robian walk --composed`: run, print the summary from the bag; 0 done, 1 aborted.
+
+    args: robian walk's parsed arguments (scenario, pattern, no_zmp, duration, gait,
+    rate, dt, json, clock: lockstep only).
+    """
+    import json
+
+    from robian_msgs_py.cli.common import CliError
+
+    if args.clock != "lockstep":
+        raise CliError("--composed runs in lockstep only (no wall clock to pace it)")
+    tty = sys.stderr.isatty()
+
+    def progress(sim_t: float, rtf: float) -> None:
+        line = f"  t = {sim_t:6.2f} s  RTF {rtf:.2f}"
+        print(("\r" + line) if tty else line, end="" if tty else "\n", file=sys.stderr)
+
+    run = run_composed(
+        out,
+        scenario=args.scenario,
+        pattern=args.pattern,
+        zmp_enabled=not args.no_zmp,
+        duration=args.duration,
+        gait_source=args.gait,
+        rate=float(args.rate),
+        dt=float(args.dt),
+        progress=progress,
+    )
+    if tty:
+        print(file=sys.stderr)
+    if run.status != 0:
+        print(f"robian walk: the composed run aborted: {run.error}", file=sys.stderr)
+    from robian_control.evaluation import summarize
+
+    summary = summarize(out)
+    summary.wall_time_s = run.wall_s if run.status == 0 else None
+    print("\n".join(summary.lines()))
+    print(f"bag              {out}")
+    if args.json:
+        args.json.write_text(json.dumps(summary.to_dict(), indent=2))
+    return 0 if run.status == 0 else 1

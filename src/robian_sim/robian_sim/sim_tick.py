@@ -1,0 +1,200 @@
+"""sim_node's per-tick reaction, without the transport (no rclpy node, no DDS).
+
+`SimTick` is what sim_node does with one control tick: the messages of the tick's
+state (`state_messages`), the check of an incoming command (`accept_command`),
+whether the tick is the run's last (`is_last`), applying the pending commands and
+stepping (`advance`), and the diagnostics values. sim_node (over DDS) and the
+composed runner (robian_control.composed, node cores wired directly) both call it,
+so that the two give the same bag bit for bit: the proof that the simulator is a
+pure reaction to its inputs.
+
+It builds ROS message objects (robian_msgs_py.convert) but never publishes them:
+the caller does, on DDS or straight into the next core.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from robian_msgs_py import contract
+from robian_msgs_py import convert as cv
+from robian_sim.sim_core import Observation, Simulation
+
+#: Diagnostics are published every this many ticks.
+DIAG_EVERY_TICKS = 50
+
+
+class SimTick:
+    """The simulator's reaction to one tick: state messages out, commands in, step.
+
+    sim: the Simulation (robian_sim.sim_core); gait: the gait laws (load_gait) whose
+    upper-body joints animate the embedded upper body; duration: simulated length of
+    the run [s]; stop_after_fall: simulated time [s] the run goes on after a fall
+    (< 0: never stop); clock_mode: "lockstep" (commands must carry the tick's stamp)
+    or "realtime" (the latest valid command is held).
+    """
+
+    def __init__(
+        self,
+        sim: Simulation,
+        gait,
+        duration: float,
+        stop_after_fall: float = 0.5,
+        clock_mode: str = "lockstep",
+    ):
+        if clock_mode not in ("lockstep", "realtime"):
+            raise ValueError(f"clock_mode must be lockstep|realtime, got {clock_mode!r}")
+        self.sim = sim
+        self.gait = gait
+        self.duration = float(duration)
+        self.n_ticks = round(self.duration * sim.control_rate)
+        self.stop_after_fall = float(stop_after_fall)
+        self.clock_mode = clock_mode
+        self.pending: dict[str, tuple[int, list[str], np.ndarray, np.ndarray]] = {}
+        self.rejected = 0
+        self.reject_reasons: dict[str, int] = {}
+        self.fell_at: float | None = None
+        self.step_cost_s = 0.0
+        names = list(gait.joint_names)
+        self._upper_idx = np.array([names.index(n) for n in contract.UPPER_JOINTS])
+
+    # -------------------------------------------------------------- commands
+    def _reject(self, reason: str) -> str:
+        self.rejected += 1
+        self.reject_reasons[reason] = self.reject_reasons.get(reason, 0) + 1
+        return reason
+
+    def accept_command(self, topic: str, msg) -> str | None:
+        """Check a JointTrajectory command and hold it for the next step.
+
+        Returns None when accepted, else the reason it was rejected ("empty", "size",
+        "nan", "joint_names", "stamp"), which is also counted.
+        """
+        try:
+            stamp, names, q, qd, _ = cv.joint_trajectory_arrays(msg)
+        except ValueError:
+            return self._reject("empty")
+        if len(q) != len(names) or len(qd) != len(names):
+            return self._reject("size")
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            return self._reject("nan")
+        if any(n not in self.sim._act_of_joint for n in names):
+            return self._reject("joint_names")
+        if self.clock_mode == "lockstep" and stamp != self.sim.time_ns:
+            return self._reject("stamp")
+        self.pending[topic] = (stamp, names, q, qd)
+        return None
+
+    # ----------------------------------------------------------------- state
+    def upper_laws(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Upper-body (q, q', q'') of the gait laws at t [s]."""
+        q, qd, qdd = self.gait.evaluate(t)
+        i = self._upper_idx
+        return np.asarray(q)[i], np.asarray(qd)[i], np.asarray(qdd)[i]
+
+    def state_messages(self, obs: Observation) -> list[tuple[str, object]]:
+        """(topic, message) of everything the robot publishes for the tick, in order."""
+        t = obs.time_ns
+        out = [
+            (contract.CLOCK.name, cv.clock_msg(t)),
+            (
+                contract.JOINT_STATES.name,
+                cv.joint_state_msg(t, obs.joint_names, obs.q, obs.qd, obs.effort),
+            ),
+            (
+                contract.IMU.name,
+                cv.imu_msg(t, contract.FRAME_IMU, obs.imu_quat_wxyz, obs.imu_gyro, obs.imu_accel),
+            ),
+            (
+                contract.FOOT_CONTACT_LEFT.name,
+                cv.wrench_msg(t, contract.FRAME_LEFT_FOOT, obs.foot_wrench["left"]),
+            ),
+            (
+                contract.FOOT_CONTACT_RIGHT.name,
+                cv.wrench_msg(t, contract.FRAME_RIGHT_FOOT, obs.foot_wrench["right"]),
+            ),
+            (
+                contract.ODOM.name,
+                cv.odometry_msg(
+                    t,
+                    contract.FRAME_ODOM,
+                    contract.FRAME_BASE,
+                    obs.base_pos,
+                    obs.base_quat_wxyz,
+                    obs.base_linvel,
+                    obs.base_angvel,
+                ),
+            ),
+        ]
+        if self.sim.embedded is not None:
+            q, qd, qdd = self.upper_laws(t * 1e-9)
+            out.append(
+                (
+                    contract.TORSO_WRENCH.name,
+                    cv.wrench_msg(
+                        t, contract.FRAME_EMBEDDING, self.sim.embedded.wrench(q, qd, qdd)
+                    ),
+                )
+            )
+        if obs.in_walk_wrench is not None:
+            out.append(
+                (
+                    contract.TORSO_WRENCH_IN_WALK.name,
+                    cv.wrench_msg(t, contract.FRAME_EMBEDDING, obs.in_walk_wrench),
+                )
+            )
+        return out
+
+    def diagnostics_due(self) -> bool:
+        """Whether this tick publishes the periodic /diagnostics."""
+        return self.sim.tick % DIAG_EVERY_TICKS == 0
+
+    def is_last(self) -> bool:
+        """Whether the current tick ends the run: the schedule's end, or stop_after_fall."""
+        return self.sim.tick >= self.n_ticks or self.stopped_by_fall()
+
+    def stopped_by_fall(self) -> bool:
+        """Whether the run ends (now) because the robot fell stop_after_fall s ago."""
+        return (
+            self.fell_at is not None
+            and self.stop_after_fall >= 0
+            and self.sim.time_ns * 1e-9 - self.fell_at >= self.stop_after_fall
+        )
+
+    # --------------------------------------------------------------- stepping
+    def advance(self) -> bool:
+        """Apply the pending commands, step one control tick; True if the robot just fell."""
+        for _, names, q, qd in self.pending.values():
+            self.sim.apply_command(names, q, qd)
+        if self.clock_mode == "lockstep":
+            self.pending.clear()
+        t0 = time.perf_counter()
+        self.sim.step()
+        self.step_cost_s += time.perf_counter() - t0
+        if self.fell_at is None and self.sim.fallen():
+            self.fell_at = self.sim.time_ns * 1e-9
+            return True
+        return False
+
+    def diagnostic_values(self, wall_s: float, **extra: object) -> dict[str, object]:
+        """sim_node's /diagnostics values; wall_s: wall time since tick 0 [s].
+
+        extra: the transport's own counters (late ticks, throttled publishes), listed
+        before the rejection reasons.
+        """
+        sim_t = self.sim.time_ns * 1e-9
+        values: dict[str, object] = {
+            "ticks": self.sim.tick,
+            "sim_time_s": f"{sim_t:.6f}",
+            "real_time_factor": f"{(sim_t / wall_s) if wall_s > 0 else 0.0:.3f}",
+            "step_cost_us": f"{1e6 * self.step_cost_s / max(1, self.sim.tick):.1f}",
+            "rejected_commands": self.rejected,
+            "fell": self.fell_at is not None,
+            "fell_at_s": "" if self.fell_at is None else f"{self.fell_at:.4f}",
+            "clock_mode": self.clock_mode,
+            **extra,
+        }
+        values.update({f"rejected_{k}": v for k, v in self.reject_reasons.items()})
+        return values

@@ -1,0 +1,123 @@
+"""`robian walk --composed` gives the DDS lockstep graph's bag, message for message.
+
+The same Robian walk (0.2 s, 101 ticks) is run twice through the real CLI: as
+separate node processes over real DDS with the recorder, and composed in one
+process (the node cores wired directly). Every message of every topic is compared:
+its CDR bytes, its log time, its per-topic position and its sequence number. The
+bags are read back with the independent mcap reader and with rosbags.
+
+Excluded, because it depends on the process, not on the inputs: /diagnostics
+(wall-clock real-time factor, step cost and latencies; the recorder's own status
+with its receive counts; gse_node's extra report when it sees run_state), the MCAP
+publish times (DDS source timestamps: wall clock), the order *between* topics within
+one tick (DDS delivers the topics of a tick in any order; the recorder writes them
+as they come) and metadata.yaml's offered QoS (DDS discovery reports history
+"unknown", depth 0 and infinite durations; the composed bag stores the contract's).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from robian_msgs_py import contract
+
+REPO = Path(__file__).resolve().parents[1]
+ROBIAN = REPO / ".venv" / "bin" / "robian"
+DURATION = 0.2
+EXCLUDED = {contract.DIAGNOSTICS.name}
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+
+
+def _walk(out: Path, *args: str) -> None:
+    cmd = [str(ROBIAN), "walk", "--scenario", "robian", "--duration", str(DURATION)]
+    proc = subprocess.run(
+        [*cmd, "--out", str(out), *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=os.environ.copy(),
+    )
+    if proc.returncode != 0:
+        print(proc.stdout, proc.stderr, file=sys.stderr)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+
+
+def _messages(bag: Path) -> tuple[dict[str, list[tuple[int, bytes, int]]], dict[str, str]]:
+    """Per topic, in the order written: (log time, CDR bytes, sequence); topic -> type."""
+    out: dict[str, list[tuple[int, bytes, int]]] = defaultdict(list)
+    types: dict[str, str] = {}
+    (mcap_file,) = bag.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        for schema, channel, m in make_reader(f).iter_messages(log_time_order=False):
+            out[channel.topic].append((m.log_time, bytes(m.data), m.sequence))
+            types[channel.topic] = schema.name
+    return out, types
+
+
+@pytest.fixture(scope="module")
+def bags(tmp_path_factory):
+    base = tmp_path_factory.mktemp("composed")
+    dds, composed = base / "dds", base / "composed"
+    _walk(dds)
+    _walk(composed, "--composed")
+    return dds, composed
+
+
+def test_composed_bag_equals_the_dds_graphs_bag(bags):
+    dds, composed = bags
+    (a, ta), (b, tb) = _messages(dds), _messages(composed)
+    topics = set(a) - EXCLUDED
+    assert topics == set(b) - EXCLUDED
+    for t in (
+        contract.JOINT_STATES.name,
+        contract.TORSO_WRENCH.name,
+        contract.GSE_COMMAND.name,
+        contract.RPPP_COMMAND.name,
+        contract.LEG_COMMAND.name,
+        contract.ZMP_FILTERED.name,
+        contract.RUN_STATE.name,
+        contract.ROBOT_DESCRIPTION.name,
+    ):
+        assert t in topics
+    ticks = round(DURATION * contract.CONTROL_RATE_HZ) + 1
+    assert len(a[contract.JOINT_STATES.name]) == ticks
+    for t in sorted(topics):
+        assert ta[t] == tb[t], f"{t}: type {ta[t]} (DDS) vs {tb[t]} (composed)"
+        first = next((i for i, (x, y) in enumerate(zip(a[t], b[t], strict=False)) if x != y), None)
+        assert a[t] == b[t], (
+            f"{t}: {len(a[t])} (DDS) vs {len(b[t])} (composed) messages, first difference "
+            f"at index {first}: log time, bytes or sequence"
+        )
+    # every tick of the bag holds the same messages (DDS leaves their order open)
+    by_tick_a, by_tick_b = defaultdict(set), defaultdict(set)
+    for src, dst in ((a, by_tick_a), (b, by_tick_b)):
+        for t in topics:
+            for log_time, data, _ in src[t]:
+                dst[log_time].add((t, data))
+    assert by_tick_a == by_tick_b
+    assert len(by_tick_a) == ticks
+
+
+def test_composed_bag_reads_with_rosbags(bags):
+    from rosbags.highlevel import AnyReader
+
+    _, composed = bags
+    with AnyReader([composed]) as reader:
+        counts: dict[str, int] = defaultdict(int)
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] += 1
+            if conn.topic == contract.JOINT_STATES.name and counts[conn.topic] == 1:
+                msg = reader.deserialize(raw, conn.msgtype)
+                assert list(msg.name) == list(contract.joint_state_names("robian16"))
+        ticks = round(DURATION * contract.CONTROL_RATE_HZ) + 1
+        assert counts[contract.JOINT_STATES.name] == ticks
+        assert counts[contract.RPPP_COMMAND.name] == ticks
+        assert sum(counts.values()) == reader.message_count
