@@ -33,6 +33,9 @@ _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
+#: Cyclic index permutations for r x f on rows: (r x f)_i = r[P1] f[P2] - r[P2] f[P1].
+_P1 = np.array([1, 2, 0])
+_P2 = np.array([2, 0, 1])
 #: A pelvis tilt beyond this counts as a fall [rad] (DESIGN 7: 30 degrees).
 FALL_TILT_RAD = math.radians(30.0)
 #: A pelvis lower than this fraction of its standing height counts as a fall.
@@ -197,7 +200,10 @@ class Simulation:
         if np.any(self.kp <= 0):
             bad = [self.actuated[i] for i in np.flatnonzero(self.kp <= 0)]
             raise SimulationError(f"actuators {bad} are not position servos (kp <= 0)")
-        self._cmd_cache: dict[tuple[str, ...], np.ndarray] = {}
+        # per command group: (indices into actuated, actuator ids, kv / kp)
+        self._cmd_cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._act_qadr = _joint_indices(model, self.actuated)[0]
+        self._div_idx = np.array([int(w) for w in _DIVERGENCE_WARNINGS], dtype=int)
         self._imu_site = model.site("imu").id
         self._base_body = model.body("pelvis").id
         fj = model.body_jntadr[self._base_body]
@@ -220,6 +226,20 @@ class Simulation:
             ]
             for side in SIDE_ORDER
         }
+        # Both feet's bodies as (j-th body of each foot) rows, so that the foot wrench is
+        # one vectorised pass per body rank with the plain loop's operations and order.
+        counts = {len(v) for v in self._foot_bodies_roots.values()}
+        self._feet_sites = np.array([self._foot_site[s] for s in SIDE_ORDER], dtype=int)
+        # rows: (rank 0: left, right), (rank 1: left, right), ...
+        self._feet_by_rank = None
+        if len(counts) == 1:
+            ranks = range(counts.pop())
+            self._feet_by_rank = (
+                np.array([self._foot_bodies_roots[s][j][0] for j in ranks for s in SIDE_ORDER]),
+                np.array([self._foot_bodies_roots[s][j][1] for j in ranks for s in SIDE_ORDER]),
+                np.tile(self._feet_sites, len(ranks)),
+            )
+        self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         self._gyro = self._sensor_adr("imu_gyro")
         self._accel = self._sensor_adr("imu_accel")
         self._inwalk_f = self._sensor_adr("embedding_force")
@@ -258,23 +278,25 @@ class Simulation:
 
     def hold_current_posture(self) -> None:
         """Set every servo to the current joint positions (zero velocity)."""
-        qadr, _ = _joint_indices(self.model, self.actuated)
-        self.data.ctrl[self._act] = self.data.qpos[qadr]
+        self.data.ctrl[self._act] = self.data.qpos[self._act_qadr]
 
     # --------------------------------------------------------------- commands
     def apply_command(self, names: Sequence[str], q: np.ndarray, qd: np.ndarray) -> None:
         """Joint targets (q [rad|m], qd) of a group of actuated joints, through the PD."""
         key = tuple(names)
-        idx = self._cmd_cache.get(key)
-        if idx is None:
+        cached = self._cmd_cache.get(key)
+        if cached is None:
             try:
                 idx = np.array([self._act_of_joint[n] for n in key], dtype=int)
             except KeyError as exc:
                 raise ValueError(f"joint {exc.args[0]!r} is not actuated in {self.kind}") from None
-            self._cmd_cache[key] = idx
+            # pd_ctrl's kv / kp once per group: the same set-points, computed as pd_ctrl does
+            cached = (idx, self._act[idx], self.kv[idx] / self.kp[idx])
+            self._cmd_cache[key] = cached
         if self.estop:
             return
-        self.data.ctrl[self._act[idx]] = pd_ctrl(q, qd, self.kp[idx], self.kv[idx])
+        _, act, ratio = cached
+        self.data.ctrl[act] = np.asarray(q, dtype=float) + ratio * np.asarray(qd, dtype=float)
 
     def set_estop(self, engaged: bool) -> None:
         """Emergency stop: joint damping only (tau = -Kv qd), commands ignored until released."""
@@ -285,14 +307,16 @@ class Simulation:
         """Advance one control tick (substeps physics steps in C)."""
         m, d = self.model, self.data
         if self.estop:
-            qadr, _ = _joint_indices(m, self.actuated)
-            d.ctrl[self._act] = d.qpos[qadr]
+            d.ctrl[self._act] = d.qpos[self._act_qadr]
         mujoco.mj_step(m, d, nstep=self.substeps)
         self.tick += 1
         # MuJoCo resets the state silently (with a warning counter) when it
         # meets a NaN or huge value: a reset robot must not pass for a walk.
-        bad = sum(d.warning[w].number for w in _DIVERGENCE_WARNINGS)
-        if bad or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        # One read of the counters and one sum per state vector (NaN and inf
+        # propagate through a sum; MuJoCo bounds finite values at 1e10, far from
+        # overflow): an eighth of the per-element checks' cost.
+        bad = int(d.warning.number[self._div_idx].sum())
+        if bad or not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
             names = [w.name for w in _DIVERGENCE_WARNINGS if d.warning[w].number]
             raise SimulationError(
                 f"simulation diverged at tick {self.tick} (t = {self.time_ns * 1e-9:.4f} s): "
@@ -315,7 +339,7 @@ class Simulation:
         mujoco.mj_rnePostConstraint(m, d)
         n = d.ncon
         c = d.contact
-        if m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC:
+        if self._elliptic:
             fn_all = d.efc_force[c.efc_address[:n]] if n else np.zeros(0)
         else:
             f6 = np.zeros(6)
@@ -325,28 +349,50 @@ class Simulation:
                 fn_all[i] = f6[0]
         s1 = self._geom_side[c.geom1[:n]]
         s2 = self._geom_side[c.geom2[:n]]
+        loaded_mask = fn_all > 1e-6
         cfrc = d.cfrc_ext
         com = d.subtree_com
         wrench, normal, loaded = {}, {}, {}
+        if self._feet_by_rank is not None:
+            # Both feet at once, body rank by body rank: the operations and their order
+            # are the per-body loop's below, so the wrenches are the same to the bit.
+            bodies, roots, sites = self._feet_by_rank
+            cf = cfrc[bodies]
+            r = com[roots] - d.site_xpos[sites]
+            f = cf[:, 3:]
+            t = cf[:, :3] + r[:, _P1] * f[:, _P2] - r[:, _P2] * f[:, _P1]
+            nside = len(SIDE_ORDER)
+            t_sum = f_sum = 0.0
+            for j in range(0, len(bodies), nside):  # accumulated rank by rank, as the loop
+                t_sum = t_sum + t[j : j + nside]
+                f_sum = f_sum + f[j : j + nside]
+            forces = [(f_sum[k].copy(), t_sum[k].copy()) for k in range(len(SIDE_ORDER))]
+        else:
+            forces = [self._foot_wrench_loop(side) for side in SIDE_ORDER]
         for k, side in enumerate(SIDE_ORDER):
-            site = self._foot_site[side]
-            px, py, pz = d.site_xpos[site].tolist()
-            tx = ty = tz = fx = fy = fz = 0.0
-            # plain floats: on 3-vectors numpy's per-call overhead dominates
-            for b, r in self._foot_bodies_roots[side]:
-                ax, ay, az, bx, by, bz = cfrc[b].tolist()
-                cx, cy, cz = com[r].tolist()
-                rx, ry, rz = cx - px, cy - py, cz - pz
-                tx += ax + ry * bz - rz * by
-                ty += ay + rz * bx - rx * bz
-                tz += az + rx * by - ry * bx
-                fx, fy, fz = fx + bx, fy + by, fz + bz
-            rot = d.site_xmat[site].reshape(3, 3)
-            wrench[side] = np.concatenate([rot.T @ (fx, fy, fz), rot.T @ (tx, ty, tz)])
-            fn = fn_all[(s1 == k) | (s2 == k)]
-            normal[side] = float(fn[fn > 1e-6].sum())
-            loaded[side] = int(np.count_nonzero(fn > 1e-6))
+            rot = d.site_xmat[self._foot_site[side]].reshape(3, 3)
+            fvec, tvec = forces[k]
+            wrench[side] = np.concatenate([rot.T @ fvec, rot.T @ tvec])
+            sel = ((s1 == k) | (s2 == k)) & loaded_mask
+            normal[side] = float(fn_all[sel].sum())
+            loaded[side] = int(np.count_nonzero(sel))
         return wrench, normal, loaded
+
+    def _foot_wrench_loop(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """(force, torque about the sole site) of one foot, world axes: the per-body loop."""
+        d = self.data
+        px, py, pz = d.site_xpos[self._foot_site[side]].tolist()
+        tx = ty = tz = fx = fy = fz = 0.0
+        # plain floats: on 3-vectors numpy's per-call overhead dominates
+        for b, r in self._foot_bodies_roots[side]:
+            ax, ay, az, bx, by, bz = d.cfrc_ext[b].tolist()
+            cx, cy, cz = d.subtree_com[r].tolist()
+            rx, ry, rz = cx - px, cy - py, cz - pz
+            tx += ax + ry * bz - rz * by
+            ty += ay + rz * bx - rx * bz
+            tz += az + rx * by - ry * bx
+            fx, fy, fz = fx + bx, fy + by, fz + bz
+        return np.array([fx, fy, fz]), np.array([tx, ty, tz])
 
     def observe(self) -> Observation:
         """The robot's report for the current tick."""
@@ -355,8 +401,8 @@ class Simulation:
         # forward pass of the tick's last physics step, i.e. t_k - dt: one
         # physics step of sensor latency, as a robot's sensors have, instead of
         # a second forward pass per tick that would cost a third of the physics.
-        q = d.qpos[self._qadr].copy()
-        qd = d.qvel[self._dadr].copy()
+        q = d.qpos[self._qadr]  # index arrays: numpy copies already
+        qd = d.qvel[self._dadr]
         effort = d.qfrc_actuator[self._dadr] + d.qfrc_passive[self._dadr]
         b = self._base_qadr
         quat = d.qpos[b + 3 : b + 7].copy()

@@ -124,3 +124,23 @@ def test_lockstep_ticks_are_bit_reproducible():
 
     a, b = run(), run()
     assert a.tobytes() == b.tobytes()
+
+
+def test_vectorised_foot_wrench_is_the_per_body_loop_to_the_bit():
+    """Both feet in one numpy pass give the plain per-body loop's bytes, tick after tick."""
+    sim, _ = build_simulation("robian16", with_embedded=False)
+    sim.reset_standing()
+    names = contract.LEG_JOINTS
+    q0 = np.array([sim.data.ctrl[sim._act[sim._act_of_joint[n]]] for n in names])
+    ranks = sim._feet_by_rank
+    assert ranks is not None
+    for k in range(300):  # a sway that loads, unloads and slides the contact points
+        sim.apply_command(names, q0 + 0.08 * np.sin(0.05 * k), np.zeros(len(names)))
+        sim.step()
+        fast, normal, loaded = sim.foot_contact()
+        sim._feet_by_rank = None
+        slow, normal2, loaded2 = sim.foot_contact()
+        sim._feet_by_rank = ranks
+        for side in ("left", "right"):
+            assert fast[side].tobytes() == slow[side].tobytes(), (k, side)
+        assert normal == normal2 and loaded == loaded2
