@@ -14,6 +14,9 @@ Robian gse_node and zmp_controller, over Fast DDS). Figures come from the bag:
 The CPU seconds of all node processes together (RUSAGE_CHILDREN of the walk, start-up
 included) per simulated second are recorded too: unlike wall time they do not depend
 on how much of the machine other work takes.
+
+`--composed` runs the same graph in one process (robian_control.composed: the node
+cores wired directly, no DDS); its figures come from its bag the same way.
 """
 
 from __future__ import annotations
@@ -42,8 +45,9 @@ def walk(
     out: Path,
     clock: str = "lockstep",
     timeout: float = 900.0,
+    composed: bool = False,
 ) -> dict:
-    """One `robian walk` run; its figures (see the module docstring)."""
+    """One `robian walk` run (composed: `--composed`, one process); its figures."""
     from robian_msgs_py import convert as cv
     from robian_msgs_py.decoded import read_decoded
 
@@ -64,6 +68,7 @@ def walk(
         clock,
         "--out",
         str(out),
+        *(["--composed"] if composed else []),
     ]
     cpu0 = _children_cpu()
     t0 = time.perf_counter()
@@ -112,3 +117,25 @@ def walk(
     if res.returncode != 0:
         result["error"] = res.stderr[-1500:]
     return result
+
+
+def record_rate(out: Path, ticks: int) -> dict:
+    """The composed runner's recording path alone: BagRecorder.record (serialise, wire
+    bytes, log time, MCAP write) of one robian16 tick's state messages, `ticks` times."""
+    from robian_control.composed import BagRecorder
+    from robian_sim.gait import load_gait
+    from robian_sim.sim_core import build_simulation
+    from robian_sim.sim_tick import SimTick
+
+    sim, _ = build_simulation("robian16")
+    sim.reset_standing()
+    msgs = SimTick(sim, load_gait("normative"), 1.0).state_messages(sim.observe())
+    rec = BagRecorder(out)
+    t0 = time.perf_counter()
+    for _ in range(ticks):
+        for topic, msg in msgs:
+            rec.record(topic, msg)
+    wall = time.perf_counter() - t0
+    rec.close()
+    n = ticks * len(msgs)
+    return {"msg_per_s": n / wall, "us_per_msg": 1e6 * wall / n, "msgs_per_tick": len(msgs)}

@@ -24,10 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_common import Probe, figure, machine, run_child  # noqa: E402
 
-NAMES = ("physics", "gse", "graph", "realtime", "recorder", "contacts", "length")
-NOT_DONE = [
-    "composed graph (robian walk --composed): needs the node refactoring planned later; no figure"
-]
+NAMES = ("physics", "gse", "graph", "composed", "realtime", "recorder", "contacts", "length")
+NOT_DONE: list[str] = []
 # Quick and full sizes: simulated seconds, repeats.
 SIZES = {
     "quick": {"sim_s": 0.2, "rep": 1, "walk_s": 0.2, "walk_rep": 1, "flood": 300},
@@ -269,6 +267,56 @@ def bench_graph(size: dict, base: dict, tmp: Path) -> list[dict]:
                         probe.env(),
                     )
                 )
+    return out
+
+
+def bench_composed(size: dict, base: dict, tmp: Path) -> list[dict]:
+    """robian walk --composed (one process, no DDS) at 500 Hz, recording: RTF; and the
+    in-process recording path alone (serialise + write), in messages per second."""
+    import bench_graph as bgr
+
+    quick = size["rep"] == 1
+    out = []
+    for scen in ("robian",) if quick else ("robian", "human"):
+        probe = Probe()
+        runs = [
+            _walk_retrying(
+                bgr, scen, 500.0, size["walk_s"], tmp / f"composed-{scen}-{i}", composed=True
+            )
+            for i in range(size["walk_rep"])
+        ]
+        goal = 4.0 if scen == "robian" else None
+        out.append(
+            _walk_figures(
+                f"walk {scen} composed 500 Hz",
+                runs,
+                probe.env(),
+                base,
+                ">= 4x" if goal else "",
+                goal,
+            )
+        )
+    probe = Probe()
+    recs = [bgr.record_rate(tmp / f"composed-record-{i}", 300 if quick else 3000)
+            for i in range(size["rep"])]  # fmt: skip
+    out.append(
+        set_ratio(
+            figure(
+                "composed recording path",
+                "recorder",
+                "msg/s",
+                [r["msg_per_s"] for r in recs],
+                probe.env(),
+                extra={
+                    "us_per_msg": [r["us_per_msg"] for r in recs],
+                    "msgs_per_tick": recs[-1]["msgs_per_tick"],
+                },
+                notes="BagRecorder.record of one robian16 tick's state messages, repeated",
+            ),
+            base,
+            "rate",
+        )
+    )
     return out
 
 
@@ -532,7 +580,7 @@ def main(argv: list[str] | None = None, prog: str = "robian bench") -> int:
             fn = globals()[f"bench_{name}"]
             figs = (
                 fn(size, base, tmp)
-                if name in ("graph", "realtime", "recorder")
+                if name in ("graph", "composed", "realtime", "recorder")
                 else fn(size, base)
             )
             for f in figs:
