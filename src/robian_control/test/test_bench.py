@@ -48,7 +48,7 @@ def test_quick_gse_json(tmp_path, monkeypatch, capsys):
     step = res["figures"][0]
     # The ratio is the figure over the same run's baseline tick cost.
     assert step["ratio"] == pytest.approx(step["median"] / base["tick_us"])
-    assert any("composed" in n for n in res["not_done"])
+    assert not any("composed" in n for n in res["not_done"])  # measured since --composed
     printed = capsys.readouterr().out
     assert "baseline: robian16 core" in printed and "gse step" in printed
 
