@@ -36,8 +36,8 @@ EXCLUDED = {contract.DIAGNOSTICS.name}
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 
-def _walk(out: Path, *args: str) -> None:
-    cmd = [str(ROBIAN), "walk", "--scenario", "robian", "--duration", str(DURATION)]
+def _walk(out: Path, *args: str, scenario: str = "robian", duration: float = DURATION) -> None:
+    cmd = [str(ROBIAN), "walk", "--scenario", scenario, "--duration", str(duration)]
     proc = subprocess.run(
         [*cmd, "--out", str(out), *args],
         capture_output=True,
@@ -121,3 +121,16 @@ def test_composed_bag_reads_with_rosbags(bags):
         assert counts[contract.JOINT_STATES.name] == ticks
         assert counts[contract.RPPP_COMMAND.name] == ticks
         assert sum(counts.values()) == reader.message_count
+
+
+def test_composed_human_walk_equals_the_dds_graphs(tmp_path):
+    """human25: the upper-body command and the in-walk wrench take the same path."""
+    dds, composed = tmp_path / "dds", tmp_path / "composed"
+    for out, extra in ((dds, ()), (composed, ("--composed",))):
+        _walk(out, "--pattern", "human", *extra, scenario="human", duration=0.1)
+    (a, _), (b, _) = _messages(dds), _messages(composed)
+    topics = set(a) - EXCLUDED
+    assert topics == set(b) - EXCLUDED
+    assert {contract.UPPER_COMMAND.name, contract.TORSO_WRENCH_IN_WALK.name} <= topics
+    for t in sorted(topics):
+        assert a[t] == b[t], f"{t}: {len(a[t])} (DDS) vs {len(b[t])} (composed) messages differ"
