@@ -203,7 +203,11 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     subscribers = 2  # the recorder and gait_player listen to /joint_states
     nodes: list[tuple[str, list[str]]] = []
     rec = find_executable("robian_msgs_py", "recorder")
-    nodes.append(("recorder", [str(rec), "-o", str(out), "--stop-on-run-state"]))
+    # sim time from the start: "auto" falls back to wall time when /clock is late (a
+    # slow start-up), and a bag's log times must not depend on how fast nodes start
+    nodes.append(
+        ("recorder", [str(rec), "-o", str(out), "--stop-on-run-state", "--time-source", "sim"])
+    )
     # Readers each publisher waits for at its first message (the recorder
     # is one of them), so that tick 0 is in the bag however slow discovery is.
     c = contract
@@ -343,6 +347,11 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         metavar="S",
         help="external robot: abort after this long [s wall] without /joint_states",
     )
+    p.add_argument(
+        "--composed",
+        action="store_true",
+        help="the node cores in this one process, wired directly without DDS (batch runs)",
+    )
     args = p.parse_args(argv)
     robot, _ = parse_robot(args.robot)
     out = args.out or _default_out(args.scenario)
@@ -363,6 +372,12 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         f"{args.clock}, robot {args.robot}), {total:.2f} s -> {out}",
         file=sys.stderr,
     )
+    if args.composed:  # the same reactions and bag, no processes (robian_control.composed)
+        if robot != "sim":
+            raise CliError(f"--composed runs the simulated robot only, not --robot {args.robot}")
+        from robian_control.composed import walk_composed
+
+        return walk_composed(args, out)
     procs: dict[str, NodeProcess] = {}
     progress = Progress(total)
     wall0 = time.perf_counter()
@@ -408,6 +423,20 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
             file=sys.stderr,
         )
         return 1
+    # The real-time factor is sim_node's own (from its first tick); the wall
+    # time here includes starting the processes and discovery.
+    print_summary(args, out, wall if status == 0 else None)
+    return 0 if status == 0 else 1
+
+
+def print_summary(args, out: Path, wall_s: float | None) -> None:
+    """Print the run's summary from the bag `out` (and write it to args.json if given).
+
+    args: robian walk's parsed arguments (clock, scenario, json); wall_s: the run's wall
+    time [s] (None: not shown, the run aborted). Shared by the DDS graph and --composed:
+    the walk evaluation, the real-time timing (real time, or when a robot went silent),
+    the bag, and for the human scenario the vertical GRF against the force plates.
+    """
     from robian_control.evaluation import summarize
 
     try:
@@ -417,9 +446,7 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         summary = None
     timing = realtime_timing(out)
     if summary is not None:
-        # The real-time factor is sim_node's own (from its first tick); the wall
-        # time here includes starting the processes and discovery.
-        summary.wall_time_s = wall if status == 0 else None
+        summary.wall_time_s = wall_s
         print("\n".join(summary.lines()))
     silences = any(v.get("robot_silences", "0") != "0" for v in timing.values())
     if args.clock == "realtime" or silences:
@@ -432,7 +459,6 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     if args.json:
         data = summary.to_dict() if summary is not None else {}
         args.json.write_text(json.dumps({**data, "realtime": timing}, indent=2))
-    return 0 if status == 0 else 1
 
 
 def realtime_timing(bag: Path) -> dict[str, dict[str, str]]:

@@ -15,10 +15,9 @@ from __future__ import annotations
 import sys
 import time
 
-import numpy as np
 from rclpy.node import Node
 
-from robian_control.player import PATTERNS, GaitPlayer, JointTargets
+from robian_control.player_tick import GaitPlayerTick
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
@@ -41,12 +40,13 @@ class GaitPlayerNode(Node):
         self.declare_parameter("gait_source", "normative")
         self.declare_parameter("leg_correction", False)
         self.leg_correction = bool(self.get_parameter("leg_correction").value)
-        self._pending: dict[int, dict[str, object]] = {}
         model = self.get_parameter("model").value
         pattern = self.get_parameter("pattern").value
-        if pattern not in PATTERNS:
-            raise ValueError(f"parameter 'pattern' = {pattern!r}; allowed: {', '.join(PATTERNS)}")
-        self.player = GaitPlayer(model, pattern, self.get_parameter("gait_source").value)
+        # the per-tick reaction, shared with the composed runner (robian_control.composed)
+        self.reaction = GaitPlayerTick(
+            model, pattern, self.get_parameter("gait_source").value, self.leg_correction
+        )
+        self.player = self.reaction.player
         # real time (issue 10): latency per tick, and a hold command when the robot goes silent
         self.declare_parameter("control_rate", contract.CONTROL_RATE_HZ)
         self.clock_mode, silence = rt.declare_realtime_parameters(self)
@@ -84,7 +84,6 @@ class GaitPlayerNode(Node):
         if self.clock_mode == "realtime":
             rt.start_watchdog(self, self.watchdog, self._on_robot_silent, self._state_sub)
         self.finished = False
-        self.started = False
         self.get_logger().info(
             f"{model}, pattern {pattern}, {self.player.duration:.2f} s schedule"
         )
@@ -94,48 +93,18 @@ class GaitPlayerNode(Node):
         if self.watchdog.feed():
             self._diagnostics(0, "robot publishing again: gait laws resumed")
         self._last_state = msg
-        stamp = cv.time_to_ns(msg.header.stamp)
-        if not self.started:
-            self.player.start_from(stamp * 1e-9, dict(zip(msg.name, msg.position, strict=True)))
-            self.started = True
-        targets = self.player.targets(stamp * 1e-9)
-        if not self.leg_correction:
-            self._publish(stamp, targets, rt.latency_since(info, t_in))
-            return
-        slot = self._pending.setdefault(stamp, {})
-        slot["targets"] = targets
-        slot["received"] = (info, t_in)
-        self._try(stamp)
+        self._publish(self.reaction.on_state(msg, (info, t_in)))
 
     def _on_correction(self, msg) -> None:
-        stamp = cv.time_to_ns(msg.header.stamp)
-        self._pending.setdefault(stamp, {})["correction"] = msg
-        self._try(stamp)
+        self._publish(self.reaction.on_correction(msg))
 
-    def _try(self, stamp: int) -> None:
-        slot = self._pending[stamp]
-        if "targets" not in slot or "correction" not in slot:
+    def _publish(self, commands: list) -> None:
+        if not commands:
             return
-        del self._pending[stamp]
-        for s in [s for s in self._pending if s < stamp]:  # ticks the sim has moved past
-            del self._pending[s]
-        targets = slot["targets"]
-        _, names, dq, _, _ = cv.joint_trajectory_arrays(slot["correction"])
-        leg = targets[contract.LEG_COMMAND.name]
-        q = np.array(leg.q, dtype=float)
-        index = {n: i for i, n in enumerate(leg.names)}
-        for n, v in zip(names, dq, strict=True):
-            q[index[n]] += v
-        targets[contract.LEG_COMMAND.name] = JointTargets(leg.names, q, leg.qd, leg.qdd)
+        for topic, cmd in commands:
+            publish_reliably(self.pubs[topic], cmd)
         # latency from the robot's tick, the input the laws answer (the correction follows it)
-        self._publish(stamp, targets, rt.latency_since(*slot["received"]))
-
-    def _publish(self, stamp: int, targets: dict, latency_s) -> None:
-        for topic, tg in targets.items():
-            publish_reliably(
-                self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd)
-            )
-        if self.latency.record(latency_s):
+        if self.latency.record(rt.latency_since(*self.reaction.completed_received)):
             self._diagnostics()
 
     def _on_robot_silent(self, silence_s: float) -> None:
