@@ -212,7 +212,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     # is one of them), so that tick 0 is in the bag however slow discovery is.
     c = contract
     # DCM ankle strategy (zmp_controller -> /zmp_controller/leg_correction -> gait_player)
-    ankle = model == "robian16" and not args.no_zmp and not args.no_ankle
+    ankle = model == "robian16" and not args.no_zmp and not getattr(args, "no_ankle", False)
     player = {
         "model": model,
         "pattern": args.pattern,
