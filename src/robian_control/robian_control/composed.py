@@ -21,9 +21,10 @@ from __future__ import annotations
 import sys
 import time
 from collections import defaultdict, deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
@@ -31,6 +32,9 @@ from robian_msgs_py.bag.qos import qos_dict_from_spec
 from robian_msgs_py.bag.writer import BagWriter
 from robian_msgs_py.record_core import WireCdr, log_time_ns, write_message
 from robian_msgs_py.recorder import cdr_stamp_ns, has_leading_stamp
+
+if TYPE_CHECKING:
+    from robian_sim.sim_core import Observation, Simulation
 
 #: A core's answer: the messages it publishes, (topic, message).
 Outputs = list[tuple[str, object]]
@@ -120,7 +124,8 @@ class Bus:
 
 @dataclass
 class ComposedRun:
-    """What a composed run did: ticks, simulated and wall time [s], fall, bag messages."""
+    """What a composed run did: ticks, simulated and wall time [s], fall, bag messages,
+    the controller's stroke clamps."""
 
     status: int
     ticks: int
@@ -129,6 +134,7 @@ class ComposedRun:
     fell_at_s: float | None
     messages: int
     error: str = ""
+    clamped_ticks: int = 0  # zmp_controller's ticks with a slider command at its stroke
 
     @property
     def real_time_factor(self) -> float:
@@ -148,6 +154,10 @@ def run_composed(
     dt: float = contract.PHYSICS_DT,
     stop_after_fall: float = 0.5,
     progress: Callable[[float, float], None] | None = None,
+    params: dict | None = None,
+    leg_laws=None,
+    controller: Mapping[str, object] | None = None,
+    on_tick: Callable[[Simulation, Observation], bool] | None = None,
 ) -> ComposedRun:
     """Run the walk graph of `scenario` ("robian" | "human") composed, in lockstep.
 
@@ -159,6 +169,13 @@ def run_composed(
     after a fall (< 0: never stop); progress(sim_t, rtf): called about once per
     simulated second.
     The parameters and their defaults are those `robian walk` gives the node processes.
+
+    For tuning and studies (robian_control.walk_offline): params, a loaded parameter
+    file (robian_sim.params.load_params; None: the shipped one) for every core;
+    leg_laws, a RetargetedPattern replacing gait_player's and the controller's;
+    controller, keyword overrides of robian_control.balance.controller_for;
+    on_tick(sim, obs), called with each tick's observation before its messages: True
+    ends the run there (as done).
     """
     from robian_control.player_tick import GaitPlayerTick
     from robian_sim.gait import load_gait
@@ -169,41 +186,53 @@ def run_composed(
     if scenario not in ("robian", "human"):
         raise ValueError(f"scenario must be robian|human, got {scenario!r}")
     model = "robian16" if scenario == "robian" else "human25"
-    sim, xml = build_simulation(model, params=load_params(None), dt=dt, control_rate=rate)
+    params = load_params(None) if params is None else params
+    sim, xml = build_simulation(model, params=params, dt=dt, control_rate=rate)
     gait = load_gait(gait_source)
     length = duration if duration > 0 else float(gait.duration)
     simtick = SimTick(sim, gait, length, stop_after_fall, clock_mode="lockstep")
     recorder = BagRecorder(out) if out is not None else None
     bus = Bus(recorder)
 
-    # DCM ankle strategy (zmp_controller -> /zmp_controller/leg_correction -> gait_player),
-    # as robian walk sets it for the node processes (cli_walk.build_graph)
-    ankle = model == "robian16" and zmp_enabled and ankle
-    player = GaitPlayerTick(model, pattern, gait_source, leg_correction=ankle)
-    bus.subscribe(contract.JOINT_STATES.name, player.on_state)
-    if ankle:
-        bus.subscribe(contract.LEG_CORRECTION.name, player.on_correction)
-    commands = [contract.LEG_COMMAND.name]
-    gse = None
+    zmp = gse = None
     if model == "robian16":
         from robian_control.zmp import MassLawGains
-        from robian_control.zmp_tick import INPUTS, ZmpTick, build_balance_controller
+        from robian_control.zmp_tick import ZmpTick, build_balance_controller
         from robian_gse.gse_tick import GseTick, build_gse, default_parameters
 
         gp = default_parameters()
-        gse = GseTick(build_gse({**gp, "control_rate": rate}), int(gp["diagnostics_every"]))
-        bus.subscribe(contract.TORSO_WRENCH.name, gse.on_wrench)
-        zmp = ZmpTick(
-            build_balance_controller(
-                None,
-                gait_source,
-                rate,
-                10.0,
-                MassLawGains(),
-                zmp_enabled,
-                ankle_dcm=1.0 if ankle else 0.0,
-            )
+        gse = GseTick(
+            build_gse({**gp, "control_rate": rate}, data=params), int(gp["diagnostics_every"])
         )
+        # DCM ankle strategy (zmp_controller -> /zmp_controller/leg_correction ->
+        # gait_player), on by default as robian walk sets it for the node processes
+        # (cli_walk.build_graph)
+        kw = {"ankle_dcm": 1.0 if ankle else 0.0, **(controller or {})}
+        core = build_balance_controller(
+            None,
+            gait_source,
+            rate,
+            kw.pop("cutoff_hz", 10.0),
+            kw.pop("gains", MassLawGains()),
+            kw.pop("enabled", zmp_enabled),
+            params=params,
+            pattern=leg_laws,
+            **kw,
+        )
+        zmp = ZmpTick(core)
+    player = GaitPlayerTick(
+        model, pattern, gait_source, leg_correction=zmp is not None and zmp.core.legs is not None
+    )
+    if leg_laws is not None:
+        player.player.leg_laws = leg_laws
+    bus.subscribe(contract.JOINT_STATES.name, player.on_state)
+    if player.leg_correction:
+        bus.subscribe(contract.LEG_CORRECTION.name, player.on_correction)
+    commands = [contract.LEG_COMMAND.name]
+    if zmp is not None:
+        from robian_control.zmp_tick import INPUTS
+
+        bus.subscribe(contract.TORSO_WRENCH.name, gse.on_wrench)
         for t in INPUTS:
             bus.subscribe(t.name, lambda m, n=t.name: zmp.on_input(n, m))
         commands.append(contract.RPPP_COMMAND.name)
@@ -228,7 +257,10 @@ def run_composed(
 
     try:
         while True:
-            bus.publish(simtick.state_messages(sim.observe()))
+            obs = sim.observe()
+            if on_tick is not None and on_tick(sim, obs):
+                break  # the caller ends the run at this tick, before its messages
+            bus.publish(simtick.state_messages(obs))
             if simtick.diagnostics_due():
                 diagnostics()
             last = simtick.is_last()
@@ -267,6 +299,7 @@ def run_composed(
         fell_at_s=simtick.fell_at,
         messages=recorder.messages if recorder is not None else 0,
         error=error,
+        clamped_ticks=zmp.core.clamp_count if zmp is not None else 0,
     )
 
 

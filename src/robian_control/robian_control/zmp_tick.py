@@ -62,6 +62,9 @@ def build_balance_controller(
     ankle_dcm: float = DEFAULT_ANKLE_DCM,
     pelvis_attitude: float = DEFAULT_PELVIS_ATTITUDE,
     ref_follows_feet: bool = True,
+    params: dict | None = None,
+    pattern=None,
+    **extra,
 ) -> BalanceController:
     """The ZMP controller core of the Robian model of `params_file` (None: the shipped one).
 
@@ -70,13 +73,16 @@ def build_balance_controller(
     enabled: ZMP control on (off: the GSE laws pass unchanged); odometry: "anchored" |
     "planned"; ankle_dcm: DCM ankle strategy gain [-] (0: off); pelvis_attitude:
     stance-hip pelvis attitude share [-]; ref_follows_feet: references follow the feet's
-    landing offsets. The controller is robian_control.balance.controller_for's.
+    landing offsets. Tuning (robian_control.walk_offline): params, a loaded parameter
+    file instead of params_file; pattern, a RetargetedPattern instead of gait_source's;
+    extra, other keywords of robian_control.balance.controller_for (legs_extra,
+    stroke_margin). The controller is controller_for's.
     """
     from robian_sim.params import load_params
 
     return controller_for(
-        load_params(params_file or None),
-        _pattern(gait_source),
+        load_params(params_file or None) if params is None else params,
+        _pattern(gait_source) if pattern is None else pattern,
         dt=1.0 / float(control_rate),
         enabled=bool(enabled),
         cutoff_hz=float(cutoff_hz),
@@ -85,6 +91,7 @@ def build_balance_controller(
         ankle_dcm=float(ankle_dcm),
         pelvis_attitude=float(pelvis_attitude),
         ref_follows_feet=bool(ref_follows_feet),
+        **extra,
     )
 
 

@@ -22,11 +22,12 @@ from robian_sim.params import load_params, rppp_params
 NODE_NAME = "gse_node"
 
 
-def build_gse(p: Mapping[str, object]) -> Gse:
+def build_gse(p: Mapping[str, object], data: dict | None = None) -> Gse:
     """The Gse of gse_node's parameters `p` (names as gse_node.PARAMETERS, node defaults).
 
     control_rate [Hz] in [0.1, 1e5]; body_mass [kg] (0: the parameter file's); q0: 4
-    values of the RPPP joints [rad, m, m, m].
+    values of the RPPP joints [rad, m, m, m]; data: a loaded parameter file instead of
+    p["params_file"] (robian_sim.params.load_params; tuning without a file).
     """
     rate = float(p["control_rate"])
     if not 0.1 <= rate <= 1e5:
@@ -41,7 +42,8 @@ def build_gse(p: Mapping[str, object]) -> Gse:
         interpolation=str(p["interpolation"]),
         tare_weight=bool(p["tare_weight"]),
     )
-    data = load_params(p["params_file"] or None)
+    if data is None:
+        data = load_params(p["params_file"] or None)
     # The same RPPP as the simulated one: robian_sim builds it from this file and the
     # body mass of the run (the upper part's mass scales with it).
     mass = float(p["body_mass"])
