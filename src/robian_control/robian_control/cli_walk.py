@@ -4,6 +4,17 @@ Starts the graph as separate processes over real DDS (recorder, sim_node,
 gait_player and, for Robian, gse_node and zmp_controller), lets the simulator
 wait for discovery, shows progress, and prints the run's honest summary from
 the bag once the recorder has closed it.
+
+The robot (`--robot`, DESIGN section 3 "Hardware in the loop"):
+- `sim` (default): sim_node is started;
+- `replay:BAG`: the robot topics of a recorded run (what hardware has: no /odom)
+  are played as the robot, passive (in lockstep tick by tick, waiting for the
+  controllers' commands of each tick, so the controllers see the recorded inputs);
+- `external`: no robot is started; the controllers and the recorder run
+  against whatever robot node is on the graph (a driver). The run ends when
+  the robot publishes done/aborted on /robian/run_state, after `--duration` s
+  of robot time (then "done" is published here), or when the robot has been
+  silent for `--robot-timeout` s (then "aborted").
 """
 
 from __future__ import annotations
@@ -15,11 +26,37 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from robian_msgs_py import contract
+from robian_msgs_py import contract, realtime
 from robian_msgs_py.cli.common import CliError, parser
 from robian_msgs_py.launch import LaunchError, NodeProcess, find_executable, ros_args
 
 SCENARIOS = ("robian", "human")
+CONTROLLERS = ("gait_player", "gse_node", "zmp_controller")
+
+#: What a replayed bag plays as the robot: what hardware publishes (no /odom, no
+#: commands, no run_state: the controllers answer and this orchestrator ends the run).
+REPLAY_TOPICS = (
+    contract.CLOCK,
+    contract.JOINT_STATES,
+    contract.IMU,
+    contract.FOOT_CONTACT_LEFT,
+    contract.FOOT_CONTACT_RIGHT,
+    contract.TORSO_WRENCH,
+    contract.TORSO_WRENCH_IN_WALK,
+    contract.ROBOT_DESCRIPTION,
+)
+
+
+def parse_robot(text: str) -> tuple[str, Path | None]:
+    """`sim` | `external` | `replay:BAG` -> (kind, bag or None); CliError otherwise."""
+    if text in ("sim", "external"):
+        return text, None
+    if text.startswith("replay:") and text[len("replay:") :]:
+        bag = Path(text[len("replay:") :])
+        if not bag.exists():
+            raise CliError(f"--robot {text}: no bag at {str(bag)!r}")
+        return "replay", bag
+    raise CliError(f"--robot {text!r}: allowed sim, external, replay:BAG")
 
 
 def _default_out(scenario: str) -> Path:
@@ -34,6 +71,13 @@ class Progress:
         self.total_s = total_s
         self.sim_t = 0.0
         self.rtf = 0.0
+        self.final_state: str | None = None  # run_state done|aborted seen on the graph
+        self.robot_silent: dict[str, bool] = {}  # per controller, its last word
+        self.first_stamp: int | None = None  # robot time of the first /joint_states [ns]
+        self.last_stamp = 0
+        self.last_state_wall: float | None = None
+        self._to_publish: list[str] = []
+        self._published = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._tty = sys.stderr.isatty()
@@ -53,6 +97,9 @@ class Progress:
         node = rclpy.create_node("walk_progress", context=context)
 
         def on_diag(msg) -> None:
+            for name, v in cv.diagnostic_values(msg).items():
+                if "robot_silent" in v:
+                    self.robot_silent[name] = v["robot_silent"] == "true"
             vals = cv.diagnostic_values(msg).get("sim_node")
             if vals:
                 self.sim_t = float(vals.get("sim_time_s", 0.0))
@@ -64,11 +111,33 @@ class Progress:
             on_diag,
             contract.DIAGNOSTICS.qos.to_rclpy(),
         )
+
+        def on_run_state(msg) -> None:
+            if msg.data in contract.RUN_STATE_FINAL:
+                self.final_state = msg.data
+
+        def on_state(msg) -> None:
+            stamp = cv.time_to_ns(msg.header.stamp)
+            if self.first_stamp is None:
+                self.first_stamp = stamp
+            self.last_stamp = stamp
+            self.last_state_wall = time.monotonic()
+            if not self.rtf:  # no sim_node diagnostics (external or replayed robot)
+                self.sim_t = (stamp - self.first_stamp) * 1e-9
+
+        for t, cb in ((contract.RUN_STATE, on_run_state), (contract.JOINT_STATES, on_state)):
+            node.create_subscription(t.msg_class, t.name, cb, t.qos.to_rclpy())
+        from robian_msgs_py.publishing import create_contract_publisher, publish_reliably
+
+        run_state = create_contract_publisher(node, contract.RUN_STATE)
         ex = SingleThreadedExecutor(context=context)
         ex.add_node(node)
         last = 0.0
         while not self._stop.is_set():
-            ex.spin_once(timeout_sec=0.1)
+            ex.spin_once(timeout_sec=0.05)
+            while self._to_publish:
+                publish_reliably(run_state, cv.string_msg(self._to_publish.pop(0)))
+                self._published.set()
             now = time.monotonic()
             if now - last >= (0.2 if self._tty else 2.0) and self.sim_t > 0:
                 last = now
@@ -89,6 +158,20 @@ class Progress:
         ex.shutdown()
         rclpy.shutdown(context=context)
 
+    def robot_time_s(self) -> float:
+        """Robot time [s] from the first /joint_states seen to the last."""
+        return 0.0 if self.first_stamp is None else (self.last_stamp - self.first_stamp) * 1e-9
+
+    def silent_s(self) -> float:
+        """Wall time [s] since the last /joint_states (0 before the first)."""
+        return 0.0 if self.last_state_wall is None else time.monotonic() - self.last_state_wall
+
+    def publish_run_state(self, state: str, timeout_s: float = 5.0) -> None:
+        """Publish running | done | aborted on /robian/run_state (the orchestrator's word)."""
+        self._published.clear()
+        self._to_publish.append(state)
+        self._published.wait(timeout_s)
+
     def stop(self) -> None:
         """Stop listening."""
         self._stop.set()
@@ -99,30 +182,43 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     """The (name, argv) of every node process of the scenario, recorder first."""
     model = "robian16" if args.scenario == "robian" else "human25"
     rate = float(args.rate)
-    common = {"use_sim_time": True}
+    robot, bag = parse_robot(getattr(args, "robot", "sim"))
+    # a robot silent for 2.5 periods is stopped (at least the 10 ms of realtime.py)
+    silence = max(realtime.SILENCE_TIMEOUT_S, 2.5 / rate)
+    common = {"use_sim_time": True, "clock_mode": args.clock, "silence_timeout": silence}
     sim_params = {
         "model": model,
         "clock_mode": args.clock,
         "control_rate": rate,
         "physics_dt": float(args.dt),
         "gait_source": args.gait,
+        "silence_timeout": silence,
     }
     if args.duration:
         sim_params["duration"] = float(args.duration)
+    if getattr(args, "lockstep_timeout", None):
+        sim_params["lockstep_timeout"] = float(args.lockstep_timeout)
+    if getattr(args, "stop_after_fall", None) is not None:
+        sim_params["stop_after_fall"] = float(args.stop_after_fall)
     subscribers = 2  # the recorder and gait_player listen to /joint_states
     nodes: list[tuple[str, list[str]]] = []
     rec = find_executable("robian_msgs_py", "recorder")
-    nodes.append(("recorder", [str(rec), "-o", str(out), "--stop-on-run-state"]))
+    # sim time from the start: "auto" falls back to wall time when /clock is late (a
+    # slow start-up), and a bag's log times must not depend on how fast nodes start
+    nodes.append(
+        ("recorder", [str(rec), "-o", str(out), "--stop-on-run-state", "--time-source", "sim"])
+    )
     # Readers each publisher waits for at its first message (the recorder
     # is one of them), so that tick 0 is in the bag however slow discovery is.
     c = contract
     # DCM ankle strategy (zmp_controller -> /zmp_controller/leg_correction -> gait_player)
-    ankle = model == "robian16" and not args.no_zmp and not args.no_ankle
+    ankle = model == "robian16" and not args.no_zmp and not getattr(args, "no_ankle", False)
     player = {
         "model": model,
         "pattern": args.pattern,
         "gait_source": args.gait,
         "leg_correction": ankle,
+        "control_rate": rate,
         "expected_readers": [f"{c.LEG_COMMAND.name}:2"]
         + ([f"{c.UPPER_COMMAND.name}:2"] if model == "human25" else []),
         **common,
@@ -157,17 +253,49 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
                 [str(find_executable("robian_control", "zmp_controller")), *ros_args(zmp)],
             )
         )
-    sim_params["expected_subscribers"] = subscribers
+    # + robian walk's own listener (Progress: robot time of an external robot), so
+    # that it never stands in for the recorder when the simulator counts readers
+    sim_params["expected_subscribers"] = subscribers + 1
     two = [c.TORSO_WRENCH, c.IMU, c.FOOT_CONTACT_LEFT, c.FOOT_CONTACT_RIGHT]
     sim_params["expected_readers"] = (
         [f"{t.name}:{2 if model == 'robian16' else 1}" for t in two]
         + [f"{c.CLOCK.name}:1", f"{c.ODOM.name}:1"]
         + ([f"{c.TORSO_WRENCH_IN_WALK.name}:1"] if model == "human25" else [])
     )
-    nodes.append(
-        ("sim_node", [str(find_executable("robian_sim", "sim_node")), *ros_args(sim_params)])
-    )
+    if robot == "sim":
+        sim = find_executable("robian_sim", "sim_node")
+        nodes.append(("sim_node", [str(sim), *ros_args(sim_params)]))
+    elif robot == "replay":
+        nodes.append(("robot", replay_command(bag, model, args.clock, subscribers)))
     return nodes
+
+
+def replay_command(bag: Path, model: str, clock: str, readers: int) -> list[str]:
+    """`robian bag play` of bag's robot topics as the robot (lockstep: tick by tick)."""
+    c = contract
+    cmds = [c.LEG_COMMAND.name] + [
+        c.RPPP_COMMAND.name if model == "robian16" else c.UPPER_COMMAND.name
+    ]
+    from robian_msgs_py.bag.reader import BagError, BagReader
+
+    try:
+        reader = BagReader(str(bag))
+        recorded = set(reader.topics) or set(reader.scan().topics)  # scan: no metadata.yaml
+    except BagError as exc:
+        raise CliError(f"--robot replay:{bag}: {exc}") from None
+    topics = [t.name for t in REPLAY_TOPICS if t.name in recorded]
+    if c.JOINT_STATES.name not in topics:
+        raise CliError(f"--robot replay:{bag}: the bag has no {c.JOINT_STATES.name}")
+    robian = [
+        sys.executable,
+        "-c",
+        "import sys; from robian_msgs_py.cli import main; sys.exit(main())",
+    ]
+    cmd = [*robian, "bag", "play", str(bag), "--topics", *topics]
+    cmd += ["--wait-matched", "1"]
+    if clock == "lockstep":
+        cmd += ["--lockstep", "--trigger", c.JOINT_STATES.name, "--wait-for", *cmds]
+    return cmd
 
 
 def main(argv: list[str], prog: str = "robian walk") -> int:
@@ -191,7 +319,41 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     p.add_argument("--dt", type=float, default=contract.PHYSICS_DT, help="physics step [s]")
     p.add_argument("--out", type=Path, default=None, help="bag directory")
     p.add_argument("--json", type=Path, default=None, help="write the summary as JSON here")
+    p.add_argument(
+        "--robot",
+        default="sim",
+        metavar="sim|replay:BAG|external",
+        help="the robot: sim_node (default), a bag's robot topics played as the robot, "
+        "or none started (a driver already on the graph)",
+    )
+    p.add_argument(
+        "--lockstep-timeout",
+        type=float,
+        default=None,
+        metavar="S",
+        help=f"sim_node's wait for a tick's commands (default {contract.LOCKSTEP_TIMEOUT_S} s)",
+    )
+    p.add_argument(
+        "--stop-after-fall",
+        type=float,
+        default=None,
+        metavar="S",
+        help="sim_node: stop this long [s sim] after a fall (default 0.5; < 0: never)",
+    )
+    p.add_argument(
+        "--robot-timeout",
+        type=float,
+        default=5.0,
+        metavar="S",
+        help="external robot: abort after this long [s wall] without /joint_states",
+    )
+    p.add_argument(
+        "--composed",
+        action="store_true",
+        help="the node cores in this one process, wired directly without DDS (batch runs)",
+    )
     args = p.parse_args(argv)
+    robot, _ = parse_robot(args.robot)
     out = args.out or _default_out(args.scenario)
     if out.exists():
         raise CliError(f"output directory {str(out)!r} exists already")
@@ -207,9 +369,15 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     total = args.duration or float(load_gait(args.gait).duration)
     print(
         f"robian walk: {args.scenario} ({args.pattern}, ZMP {'off' if args.no_zmp else 'on'}, "
-        f"{args.clock}), {total:.2f} s -> {out}",
+        f"{args.clock}, robot {args.robot}), {total:.2f} s -> {out}",
         file=sys.stderr,
     )
+    if args.composed:  # the same reactions and bag, no processes (robian_control.composed)
+        if robot != "sim":
+            raise CliError(f"--composed runs the simulated robot only, not --robot {args.robot}")
+        from robian_control.composed import walk_composed
+
+        return walk_composed(args, out)
     procs: dict[str, NodeProcess] = {}
     progress = Progress(total)
     wall0 = time.perf_counter()
@@ -219,12 +387,7 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         for name, cmd in graph:
             procs[name] = NodeProcess(name, cmd, logs / f"{name}.log")
         progress.start()
-        sim = procs["sim_node"]
-        # A dead controller is sim_node's to notice: in lockstep its command
-        # timeout aborts the run with a clear error and run_state "aborted".
-        while sim.returncode is None:
-            time.sleep(0.1)
-        status = sim.returncode
+        status = wait_for_robot(args, robot, procs, progress)
         wall = time.perf_counter() - wall0
         rec = procs["recorder"]
         if rec.wait(30.0) is None:
@@ -237,28 +400,135 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         status = 130
     finally:
         progress.stop()
-        order = ["sim_node", "gait_player", "gse_node", "zmp_controller", "recorder"]
+        order = ["sim_node", "robot", "gait_player", "gse_node", "zmp_controller", "recorder"]
         for name in order:
             if name in procs:
                 procs[name].stop()
-    if status not in (0,):
-        print(f"robian walk: sim_node exited with status {status}; its log:", file=sys.stderr)
-        print(procs["sim_node"].tail() if "sim_node" in procs else "", file=sys.stderr)
+    robot_proc = procs.get("sim_node") or procs.get("robot")
+    if status not in (0,) and robot_proc is not None:
+        print(
+            f"robian walk: {robot_proc.name} exited with status {status}; its log:",
+            file=sys.stderr,
+        )
+        print(robot_proc.tail(), file=sys.stderr)
     if not (out / "metadata.yaml").exists() and not list(out.glob("*.mcap")):
         print(f"robian walk: no bag was written in {out}", file=sys.stderr)
         return 1
-    from robian_control.evaluation import summarize
-
-    summary = summarize(out)
+    rec_status = procs["recorder"].returncode if "recorder" in procs else None
+    if rec_status not in (0, None) and not (out / "metadata.yaml").exists():
+        # a killed recorder leaves its last chunk and no footer (DESIGN section 8)
+        print(
+            f"robian walk: the recorder exited with status {rec_status} before closing the "
+            f"bag; `robian bag reindex {out}` recovers what it wrote",
+            file=sys.stderr,
+        )
+        return 1
     # The real-time factor is sim_node's own (from its first tick); the wall
     # time here includes starting the processes and discovery.
-    summary.wall_time_s = wall if status == 0 else None
-    print("\n".join(summary.lines()))
+    print_summary(args, out, wall if status == 0 else None)
+    return 0 if status == 0 else 1
+
+
+def print_summary(args, out: Path, wall_s: float | None) -> None:
+    """Print the run's summary from the bag `out` (and write it to args.json if given).
+
+    args: robian walk's parsed arguments (clock, scenario, json); wall_s: the run's wall
+    time [s] (None: not shown, the run aborted). Shared by the DDS graph and --composed:
+    the walk evaluation, the real-time timing (real time, or when a robot went silent),
+    the bag, and for the human scenario the vertical GRF against the force plates.
+    """
+    from robian_control.evaluation import summarize
+
+    try:
+        summary = summarize(out)
+    except ValueError as exc:  # an external robot has no /odom: nothing to evaluate
+        print(f"robian walk: no walk evaluation: {exc}", file=sys.stderr)
+        summary = None
+    timing = realtime_timing(out)
+    if summary is not None:
+        summary.wall_time_s = wall_s
+        print("\n".join(summary.lines()))
+    silences = any(v.get("robot_silences", "0") != "0" for v in timing.values())
+    if args.clock == "realtime" or silences:
+        print("\n".join(realtime.timing_lines(timing)))
     print(f"bag              {out}")
     if args.scenario == "human":  # vertical GRF vs the force plates, when the data exist
         from robian_sim.grf import walk_summary_lines
 
         print("\n".join(walk_summary_lines(out)) or "ground reaction  no force-plate data")
     if args.json:
-        args.json.write_text(json.dumps(summary.to_dict(), indent=2))
-    return 0 if status == 0 else 1
+        data = summary.to_dict() if summary is not None else {}
+        args.json.write_text(json.dumps({**data, "realtime": timing}, indent=2))
+
+
+def realtime_timing(bag: Path) -> dict[str, dict[str, str]]:
+    """Per node, its last run figures on the bag's /diagnostics (robian_msgs_py.realtime)."""
+    from robian_msgs_py import convert as cv
+    from robian_msgs_py.decoded import read_decoded
+
+    try:
+        diags = read_decoded(bag, {contract.DIAGNOSTICS.name}).get(contract.DIAGNOSTICS.name, [])
+    except Exception as exc:  # noqa: BLE001 - the summary says what it could not read
+        print(f"robian walk: cannot read /diagnostics: {exc}", file=sys.stderr)
+        return {}
+    statuses = [item for d in diags for item in cv.diagnostic_values(d).items()]
+    return realtime.timing_from_diagnostics(statuses)
+
+
+def wait_controllers_silent(progress: Progress, names: list[str], timeout_s: float = 5.0):
+    """Wait until each of names reported the robot silent (its safe command sent)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if all(progress.robot_silent.get(n) for n in names):
+            # DDS orders nothing across writers: let the recorder, which lags in real
+            # time, take the reports before "aborted" starts its drain
+            time.sleep(1.0)
+            return
+        time.sleep(0.02)
+    late = [n for n in names if not progress.robot_silent.get(n)]
+    print(f"robian walk: no robot-silent report from {', '.join(late)}", file=sys.stderr)
+
+
+def wait_for_robot(args, robot: str, procs: dict[str, NodeProcess], progress: Progress) -> int:
+    """Wait until the run ends; its status (0 done, else the robot's exit status or 1).
+
+    A dead controller is sim_node's to notice: in lockstep its command timeout
+    aborts the run with a clear error and run_state "aborted"; in real time it
+    holds the last command and reports. A robot process that dies without
+    saying so (SIGKILL) or a silent external robot is reported "aborted" here,
+    so that the controllers leave and the recorder closes the bag.
+    """
+    proc = procs.get("sim_node") or procs.get("robot")
+    start = time.monotonic()
+    while True:
+        if proc is not None and proc.returncode is not None:
+            status = proc.returncode
+            if robot == "replay" and progress.final_state is None:
+                progress.publish_run_state("done" if status == 0 else "aborted")
+            elif status < 0 and progress.final_state is None:
+                print(
+                    f"robian walk: {proc.name} was killed (signal {-status}) without "
+                    "ending the run: run_state aborted",
+                    file=sys.stderr,
+                )
+                if args.clock == "realtime":  # the controllers hold the robot first
+                    wait_controllers_silent(progress, [n for n in CONTROLLERS if n in procs])
+                progress.publish_run_state("aborted")
+            return status
+        if robot == "external":
+            if progress.final_state is not None:
+                return 0 if progress.final_state == "done" else 1
+            if args.duration and progress.robot_time_s() >= args.duration - 1e-9:
+                progress.publish_run_state("done")
+                return 0
+            never = progress.first_stamp is None and time.monotonic() - start > 60.0
+            if never or progress.silent_s() > args.robot_timeout:
+                print(
+                    "robian walk: no /joint_states "
+                    + ("from any robot in 60 s" if never else f"for {args.robot_timeout:g} s")
+                    + ": run_state aborted",
+                    file=sys.stderr,
+                )
+                progress.publish_run_state("aborted")
+                return 1
+        time.sleep(0.05)

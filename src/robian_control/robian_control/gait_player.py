@@ -13,13 +13,14 @@ ankle strategy), the /leg/joint_command of tick k waits for zmp_controller's
 from __future__ import annotations
 
 import sys
+import time
 
-import numpy as np
 from rclpy.node import Node
 
-from robian_control.player import PATTERNS, GaitPlayer, JointTargets
+from robian_control.player_tick import GaitPlayerTick
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
@@ -39,16 +40,23 @@ class GaitPlayerNode(Node):
         self.declare_parameter("gait_source", "normative")
         self.declare_parameter("leg_correction", False)
         self.leg_correction = bool(self.get_parameter("leg_correction").value)
-        self._pending: dict[int, dict[str, object]] = {}
         model = self.get_parameter("model").value
         pattern = self.get_parameter("pattern").value
-        if pattern not in PATTERNS:
-            raise ValueError(f"parameter 'pattern' = {pattern!r}; allowed: {', '.join(PATTERNS)}")
-        self.player = GaitPlayer(model, pattern, self.get_parameter("gait_source").value)
-        self.create_subscription(
+        # the per-tick reaction, shared with the composed runner (robian_control.composed)
+        self.reaction = GaitPlayerTick(
+            model, pattern, self.get_parameter("gait_source").value, self.leg_correction
+        )
+        self.player = self.reaction.player
+        # real time (issue 10): latency per tick, and a hold command when the robot goes silent
+        self.declare_parameter("control_rate", contract.CONTROL_RATE_HZ)
+        self.clock_mode, silence = rt.declare_realtime_parameters(self)
+        self.latency = rt.LatencyMonitor.for_rate(self.get_parameter("control_rate").value)
+        self.watchdog = rt.InputWatchdog(silence)
+        self._last_state = None
+        self._state_sub = self.create_subscription(
             contract.JOINT_STATES.msg_class,
             contract.JOINT_STATES.name,
-            self._on_state,
+            lambda msg, info: self._on_state(msg, info),
             contract.JOINT_STATES.qos.to_rclpy(),
         )
         if self.leg_correction:
@@ -67,64 +75,71 @@ class GaitPlayerNode(Node):
         # Subscriptions first, command publishers last: sim_node starts tick 0 once
         # it sees the command publishers, so their inputs must exist by then.
         self.pubs = {
-            t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
+            t.name: create_contract_publisher(
+                self, rt.stream_topic(t, self.clock_mode), self._min_readers.get(t.name, 0)
+            )
             for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND)
         }
+        self.pub_diag = create_contract_publisher(self, contract.DIAGNOSTICS)
+        if self.clock_mode == "realtime":
+            rt.start_watchdog(self, self.watchdog, self._on_robot_silent, self._state_sub)
         self.finished = False
-        self.started = False
         self.get_logger().info(
             f"{model}, pattern {pattern}, {self.player.duration:.2f} s schedule"
         )
 
-    def _on_state(self, msg) -> None:
-        stamp = cv.time_to_ns(msg.header.stamp)
-        if not self.started:
-            self.player.start_from(stamp * 1e-9, dict(zip(msg.name, msg.position, strict=True)))
-            self.started = True
-        targets = self.player.targets(stamp * 1e-9)
-        if not self.leg_correction:
-            self._publish(stamp, targets)
-            return
-        slot = self._pending.setdefault(stamp, {})
-        slot["targets"] = targets
-        self._try(stamp)
+    def _on_state(self, msg, info=None) -> None:
+        t_in = time.time_ns()
+        if self.watchdog.feed():
+            self._diagnostics(0, "robot publishing again: gait laws resumed")
+        self._last_state = msg
+        self._publish(self.reaction.on_state(msg, (info, t_in)))
 
     def _on_correction(self, msg) -> None:
-        stamp = cv.time_to_ns(msg.header.stamp)
-        self._pending.setdefault(stamp, {})["correction"] = msg
-        self._try(stamp)
+        self._publish(self.reaction.on_correction(msg))
 
-    def _try(self, stamp: int) -> None:
-        slot = self._pending[stamp]
-        if len(slot) < 2:
+    def _publish(self, commands: list) -> None:
+        if not commands:
             return
-        del self._pending[stamp]
-        for s in [s for s in self._pending if s < stamp]:  # ticks the sim has moved past
-            del self._pending[s]
-        targets = slot["targets"]
-        _, names, dq, _, _ = cv.joint_trajectory_arrays(slot["correction"])
-        leg = targets[contract.LEG_COMMAND.name]
-        q = np.array(leg.q, dtype=float)
-        index = {n: i for i, n in enumerate(leg.names)}
-        for n, v in zip(names, dq, strict=True):
-            q[index[n]] += v
-        targets[contract.LEG_COMMAND.name] = JointTargets(leg.names, q, leg.qd, leg.qdd)
-        self._publish(stamp, targets)
+        for topic, cmd in commands:
+            publish_reliably(self.pubs[topic], cmd)
+        # latency from the robot's tick, the input the laws answer (the correction follows it)
+        if self.latency.record(rt.latency_since(*self.reaction.completed_received)):
+            self._diagnostics()
 
-    def _publish(self, stamp: int, targets: dict) -> None:
-        for topic, tg in targets.items():
-            publish_reliably(
-                self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, tg.q, tg.qd, tg.qdd)
+    def _on_robot_silent(self, silence_s: float) -> None:
+        """Safe command: every joint holds its last measured position, at rest."""
+        js = self._last_state
+        stamp = rt.hold_stamp(cv.time_to_ns(js.header.stamp), silence_s)
+        measured = dict(zip(js.name, js.position, strict=True))
+        for topic, tg in self.player.targets(cv.time_to_ns(js.header.stamp) * 1e-9).items():
+            q = [measured.get(n, q0) for n, q0 in zip(tg.names, tg.q, strict=True)]
+            zero = [0.0] * len(q)
+            rt.publish_now(
+                self.pubs[topic], cv.joint_trajectory_msg(stamp, tg.names, q, zero, zero)
             )
+        self._diagnostics(1, f"robot silent for {1e3 * silence_s:.1f} ms: holding position")
+
+    def _diagnostics(self, level: int = 0, message: str = "") -> None:
+        values = {**self.latency.close_window(), **self.watchdog.values()}
+        values["clock_mode"] = self.clock_mode
+        stamp = cv.time_to_ns(self._last_state.header.stamp) if self._last_state else 0
+        publish_reliably(
+            self.pub_diag, cv.diagnostic_msg(stamp, "gait_player", values, level, message or "ok")
+        )
 
     def _on_run_state(self, msg) -> None:
         if msg.data in contract.RUN_STATE_FINAL:
+            if not self.finished and self.latency.count:
+                self._diagnostics(0, f"run {msg.data}")
             self.finished = True
 
 
 def main(args: list[str] | None = None) -> int:
     """Start gait_player; spin until the run is done or Ctrl-C."""
-    return run_until_finished(GaitPlayerNode, "gait_player", lambda node: node.pubs.values(), args)
+    return run_until_finished(
+        GaitPlayerNode, "gait_player", lambda node: [*node.pubs.values(), node.pub_diag], args
+    )
 
 
 if __name__ == "__main__":

@@ -24,30 +24,18 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from robian_control.balance import (
-    DEFAULT_ANKLE_DCM,
-    DEFAULT_ODOMETRY,
-    DEFAULT_PELVIS_ATTITUDE,
-    controller_for,
-)
+from robian_control.balance import DEFAULT_ANKLE_DCM, DEFAULT_ODOMETRY, DEFAULT_PELVIS_ATTITUDE
 from robian_control.zmp import MassLawGains
+from robian_control.zmp_tick import INPUTS, ZmpTick, build_balance_controller
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
     publish_reliably,
 )
-
-INPUTS = (
-    contract.JOINT_STATES,
-    contract.IMU,
-    contract.FOOT_CONTACT_LEFT,
-    contract.FOOT_CONTACT_RIGHT,
-    contract.GSE_COMMAND,
-)
-
 
 OUTPUTS = (
     contract.ZMP,
@@ -82,27 +70,34 @@ class ZmpControllerNode(Node):
         # references follow the feet's landing offsets (BalanceController._feet_shift)
         self.declare_parameter("ref_follows_feet", True)
         gp = self.get_parameter
-        from robian_sim.params import load_params
-
-        params = load_params(gp("params_file").value or None)
-        self.core = controller_for(
-            params,
-            self._pattern(gp("gait_source").value),
-            dt=1.0 / float(gp("control_rate").value),
-            enabled=bool(gp("zmp_enabled").value),
-            cutoff_hz=float(gp("cutoff_hz").value),
-            gains=MassLawGains(k_zmp=gp("k_zmp").value, k_p=gp("k_p").value, k_v=gp("k_v").value),
+        gains = MassLawGains(k_zmp=gp("k_zmp").value, k_p=gp("k_p").value, k_v=gp("k_v").value)
+        self.core = build_balance_controller(
+            gp("params_file").value or None,
+            gp("gait_source").value,
+            float(gp("control_rate").value),
+            float(gp("cutoff_hz").value),
+            gains,
+            bool(gp("zmp_enabled").value),
             odometry=str(gp("odometry").value),
             ankle_dcm=float(gp("ankle_dcm").value),
             pelvis_attitude=float(gp("pelvis_attitude").value),
             ref_follows_feet=bool(gp("ref_follows_feet").value),
         )
-        self.pending: dict[int, dict[str, object]] = {}
-        self.dropped = 0
-        self.latency: list[float] = []
+        # the per-tick reaction, shared with the composed runner (robian_control.composed);
+        # its /diagnostics are this node's, with the real-time monitor below
+        self.reaction = ZmpTick(self.core, diagnostics=False)
+        # real time (issue 10): latency from the tick's first input to /rppp, a watchdog
+        self.clock_mode, silence = rt.declare_realtime_parameters(self)
+        self.latency = rt.LatencyMonitor.for_rate(float(gp("control_rate").value))
+        self.watchdog = rt.InputWatchdog(silence)
+        self._last_js = None
+        self._subs = {}
         for t in INPUTS:
-            self.create_subscription(
-                t.msg_class, t.name, lambda m, n=t.name: self._on_input(n, m), t.qos.to_rclpy()
+            self._subs[t.name] = self.create_subscription(
+                t.msg_class,
+                t.name,
+                lambda m, info, n=t.name: self._on_input(n, m, info),
+                t.qos.to_rclpy(),
             )
         self.create_subscription(
             contract.RUN_STATE.msg_class,
@@ -130,87 +125,72 @@ class ZmpControllerNode(Node):
             return
         outputs = OUTPUTS + ((contract.LEG_CORRECTION,) if self.core.legs is not None else ())
         self.pubs = {
-            t.name: create_contract_publisher(self, t, self._min_readers.get(t.name, 0))
+            t.name: create_contract_publisher(
+                self, rt.stream_topic(t, self.clock_mode), self._min_readers.get(t.name, 0)
+            )
             for t in outputs
         }
         self._ready_timer.cancel()
-
-    @staticmethod
-    def _pattern(gait_source: str):
-        from robian_control.pattern import retarget
-        from robian_sim.gait import load_gait
-
-        return retarget(load_gait(gait_source))
+        if self.clock_mode == "realtime":
+            rt.start_watchdog(
+                self, self.watchdog, self._on_robot_silent, self._subs[contract.JOINT_STATES.name]
+            )
 
     def _on_run_state(self, msg) -> None:
         if msg.data in contract.RUN_STATE_FINAL:
+            if not self.finished and self.latency.count and self.pubs:
+                self._diagnostics(0, f"run {msg.data}")
             self.finished = True
 
-    def _on_input(self, topic: str, msg) -> None:
-        stamp = cv.time_to_ns(msg.header.stamp)
-        slot = self.pending.setdefault(stamp, {"t0": time.perf_counter()})
-        slot[topic] = msg
-        if len(slot) == len(INPUTS) + 1:
-            del self.pending[stamp]
-            self._control(stamp, slot)
-            stale = [s for s in self.pending if s < stamp]
-            for s in stale:
-                del self.pending[s]
-            self.dropped += len(stale)
-
-    def _control(self, stamp: int, slot: dict) -> None:
-        js = slot[contract.JOINT_STATES.name]
-        imu_q, _, _ = cv.imu_arrays(slot[contract.IMU.name])
-        feet = {
-            "left": cv.wrench_array(slot[contract.FOOT_CONTACT_LEFT.name]),
-            "right": cv.wrench_array(slot[contract.FOOT_CONTACT_RIGHT.name]),
-        }
-        _, gnames, gq, gqd, gqdd = cv.joint_trajectory_arrays(slot[contract.GSE_COMMAND.name])
-        out = self.core.update(
-            stamp * 1e-9, js.name, np.asarray(js.position), imu_q, feet, gnames, gq, gqd, gqdd
-        )
-        # The walking pattern's frame, located by leg odometry on the planned
-        # footholds (REP-105 odom: continuous, may drift from the true world).
+    def _on_robot_silent(self, silence_s: float) -> None:
+        """Safe command: the RPPP holds its last measured position, zero mass accelerations."""
+        stamp = rt.hold_stamp(cv.time_to_ns(self._last_js.header.stamp), silence_s)
         frame = contract.FRAME_ODOM
-        if out.zmp is not None:
-            publish_reliably(self.pubs[contract.ZMP.name], cv.point_msg(stamp, frame, out.zmp))
-        if out.zmp_filtered is not None:
-            publish_reliably(
-                self.pubs[contract.ZMP_FILTERED.name], cv.point_msg(stamp, frame, out.zmp_filtered)
-            )
-        publish_reliably(
-            self.pubs[contract.ZMP_MASS_ACCEL.name], cv.vector3_msg(stamp, frame, out.mass_accel)
+        rt.publish_now(
+            self.pubs[contract.ZMP_MASS_ACCEL.name], cv.vector3_msg(stamp, frame, np.zeros(3))
         )
-        if self.core.legs is not None:
-            off = np.array([out.leg_offsets.get(n, 0.0) for n in contract.LEG_JOINTS])
-            z = np.zeros(len(off))
-            publish_reliably(
-                self.pubs[contract.LEG_CORRECTION.name],
-                cv.joint_trajectory_msg(stamp, contract.LEG_JOINTS, off, z, z),
-            )
-        publish_reliably(
+        measured = dict(zip(self._last_js.name, self._last_js.position, strict=True))
+        names = list(contract.RPPP_JOINTS)
+        q = [measured.get(n, 0.0) for n in names]
+        zero = [0.0] * len(q)
+        rt.publish_now(
             self.pubs[contract.RPPP_COMMAND.name],
-            cv.joint_trajectory_msg(stamp, out.rppp_names, out.rppp_q, out.rppp_qd, out.rppp_qdd),
+            cv.joint_trajectory_msg(stamp, names, q, zero, zero),
         )
-        self.latency.append(time.perf_counter() - slot["t0"])
-        if len(self.latency) >= 250:
-            lat = np.array(self.latency) * 1e6
-            self.latency.clear()
-            publish_reliably(
-                self.pubs[contract.DIAGNOSTICS.name],
-                cv.diagnostic_msg(
-                    stamp,
-                    "zmp_controller",
-                    {
-                        "latency_p50_us": f"{np.percentile(lat, 50):.0f}",
-                        "latency_p99_us": f"{np.percentile(lat, 99):.0f}",
-                        "latency_max_us": f"{lat.max():.0f}",
-                        "stroke_clamps": self.core.clamp_count,
-                        "dropped_ticks": self.dropped,
-                        "zmp_enabled": self.core.enabled,
-                    },
-                ),
-            )
+        self._diagnostics(1, f"robot silent for {1e3 * silence_s:.1f} ms: RPPP held")
+
+    def _diagnostics(self, level: int = 0, message: str = "", stamp: int | None = None) -> None:
+        values = {**self.latency.close_window(), **self.watchdog.values()}
+        values.update(
+            stroke_clamps=self.core.clamp_count,
+            dropped_ticks=self.reaction.dropped,
+            zmp_enabled=self.core.enabled,
+            clock_mode=self.clock_mode,
+        )
+        if stamp is None:
+            stamp = cv.time_to_ns(self._last_js.header.stamp) if self._last_js else 0
+        publish_reliably(
+            self.pubs[contract.DIAGNOSTICS.name],
+            cv.diagnostic_msg(stamp, "zmp_controller", values, level, message or "ok"),
+        )
+
+    def _on_input(self, topic: str, msg, info=None) -> None:
+        if not self.pubs:  # real time: the robot runs before our publishers exist
+            return
+        if topic == contract.JOINT_STATES.name:
+            self._last_js = msg
+            if self.watchdog.feed() and self.pubs:
+                self._diagnostics(0, "robot publishing again: control resumed")
+        self.reaction.holding = self.watchdog.silent
+        outputs = self.reaction.on_input(topic, msg, rt.received_ns(info))
+        if not outputs:
+            return
+        stamp = cv.time_to_ns(msg.header.stamp)
+        for name, out in outputs:
+            publish_reliably(self.pubs[name], out)
+        t0 = self.reaction.completed_t0_ns
+        if self.latency.record((time.time_ns() - t0) * 1e-9):
+            self._diagnostics(stamp=stamp)
 
 
 def main(args: list[str] | None = None) -> int:
