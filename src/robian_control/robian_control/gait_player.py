@@ -96,7 +96,10 @@ class GaitPlayerNode(Node):
         self._publish(self.reaction.on_state(msg, (info, t_in)))
 
     def _on_correction(self, msg) -> None:
-        self._publish(self.reaction.on_correction(msg))
+        commands = self.reaction.on_correction(msg)
+        if self.watchdog.silent:  # a late correction of a silent robot's tick: the hold stands
+            return
+        self._publish(commands)
 
     def _publish(self, commands: list) -> None:
         if not commands:
