@@ -97,16 +97,23 @@ def listener():
     """A node counting /joint_states ticks: (spin_until(cond, timeout), seen)."""
     rclpy.init()
     node = rclpy.create_node("kill_listener")
-    seen = {"ticks": 0, "leg": 0, "gse": 0, "rppp": 0}
+    seen = {"ticks": 0, "leg": 0, "gse": 0, "rppp": 0, "accel": 0, "states": {}}
 
     def counter(key: str):
-        def count(_msg) -> None:
+        def count(msg) -> None:
             seen[key] += 1
+            seen[f"last_{key}"] = msg
+            if key == "ticks":  # the recent states, to judge a hold command by
+                states = seen["states"]
+                states[cv.time_to_ns(msg.header.stamp)] = msg
+                if len(states) > 100:
+                    del states[min(states)]
 
         return count
 
     topics = {"ticks": c.JOINT_STATES, "leg": c.LEG_COMMAND, "gse": c.GSE_COMMAND}
     topics["rppp"] = c.RPPP_COMMAND
+    topics["accel"] = c.ZMP_MASS_ACCEL
     for key, t in topics.items():
         node.create_subscription(t.msg_class, t.name, counter(key), t.qos.to_rclpy())
     seen["diagnostics"] = []  # what the nodes reported, as this listener got it
@@ -211,20 +218,24 @@ def test_sim_killed_in_real_time_controllers_hold_and_report(tmp_path, listener)
         assert final["robot_silent"] == "true", (node, final)
         assert int(final["robot_silences"]) >= 1
         assert float(final["robot_silent_detected_ms"]) > 0
-    # the last commands are the safe ones: at rest, where the robot last was (when the
-    # recorder, which lags in real time, got that last state before the robot died)
-    states = {cv.time_to_ns(m.header.stamp): m for m in msgs[c.JOINT_STATES.name]}
-    for topic in (c.LEG_COMMAND.name, c.RPPP_COMMAND.name):
-        prev, last = msgs[topic][-2:]
-        stamp, names, q, qd, qdd = cv.joint_trajectory_arrays(last)
-        assert stamp > cv.time_to_ns(prev.header.stamp), topic
+    # the last commands are the safe ones: at rest, where the robot last was. Judged on
+    # what this listener got: the recorder lags in real time and may close the bag before
+    # the safe commands reach it (see the report of issue 10); what it has must agree.
+    for key, topic in (("leg", c.LEG_COMMAND.name), ("rppp", c.RPPP_COMMAND.name)):
+        stamp, names, q, qd, qdd = cv.joint_trajectory_arrays(seen[f"last_{key}"])
         assert np.all(qd == 0.0) and np.all(qdd == 0.0), topic
         assert np.all(np.isfinite(q)) and np.any(q != 0.0), topic
-        js = states.get(cv.time_to_ns(prev.header.stamp))
-        if topic == c.LEG_COMMAND.name and js is not None:  # gait_player's last input
-            measured = dict(zip(js.name, js.position, strict=True))
-            np.testing.assert_array_equal(q, [measured[n] for n in names], err_msg=topic)
-    accel = msgs[c.ZMP_MASS_ACCEL.name][-1].vector
+        recorded = msgs[topic][-1]
+        if cv.time_to_ns(recorded.header.stamp) >= stamp:
+            assert np.array_equal(cv.joint_trajectory_arrays(recorded)[2], q), topic
+        if topic == c.LEG_COMMAND.name:
+            # gait_player holds its last input: a recent state's measured positions
+            held = [
+                np.array_equal(q, [dict(zip(js.name, js.position, strict=True))[n] for n in names])
+                for js in seen["states"].values()
+            ]
+            assert any(held), f"{topic}: the hold is none of the last positions"
+    accel = seen["last_accel"].vector
     assert (accel.x, accel.y, accel.z) == (0.0, 0.0, 0.0)
 
 
