@@ -12,7 +12,12 @@ by the ZMP error), reported separately from the open-loop runs (DESIGN 7.1: "its
 legs may follow the same retargeting, reported as such, with the raw replay as
 its baseline").
 
-`python -m robian_control.human_walk [--pattern human|retargeted] [--ankle-dcm K]`
+The retargeted walk's balance measures for the manikin (foot roll compensation, a scaled
+upper-body swing, pattern options) are robian_control.human_balance's HumanWalkSetup.
+
+`python -m robian_control.human_walk [--pattern human|retargeted] [--ankle-dcm K]
+[--setup open|dcm|balanced] [--foot-roll G] [--upper-swing S] [--walk JSON] [--legs JSON]
+[--options JSON] [--human-plan]`
 """
 
 from __future__ import annotations
@@ -21,10 +26,11 @@ import argparse
 import json
 import math
 import sys
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from robian_control.human_balance import SETUPS, HumanWalkSetup
 from robian_control.player import GaitPlayer
 from robian_msgs_py import contract
 
@@ -55,6 +61,7 @@ def run_human_walk(
     ankle_dcm: float = 0.0,
     gait_source: str = "normative",
     on_tick=None,
+    setup=None,
 ) -> HumanWalkResult:
     """Walk human25 in the graph's lockstep order until the schedule ends or it falls.
 
@@ -63,24 +70,34 @@ def run_human_walk(
     robian16); duration: [s], None for the whole schedule; ankle_dcm: ZMP shift per
     DCM error [-] of the loaded ankles (LegStrategyGains.ankle_dcm; 0: open loop;
     needs pattern "retargeted", whose plan gives the reference DCM); on_tick:
-    callback(observation) per tick (e.g. to collect joint states).
+    callback(observation) per tick (e.g. to collect joint states); setup: a
+    human_balance.HumanWalkSetup (None: HumanWalkSetup(ankle_dcm=ankle_dcm); else its own
+    ankle_dcm is used and the argument must be 0).
     """
+    from robian_control.human_balance import FootRollCompensation, UpperSwing, human25_pattern
     from robian_sim.sim_core import build_simulation
 
     if ankle_dcm < 0 or not math.isfinite(ankle_dcm):
         raise ValueError(f"ankle_dcm must be a finite number >= 0, got {ankle_dcm}")
-    if ankle_dcm > 0 and pattern != "retargeted":
+    if setup is None:
+        setup = HumanWalkSetup(ankle_dcm=ankle_dcm)
+    elif ankle_dcm != 0:
+        raise ValueError(f"give ankle_dcm in the setup, not both (got {ankle_dcm})")
+    ankle_dcm = setup.ankle_dcm
+    if setup != HumanWalkSetup() and pattern != "retargeted":
         raise ValueError(
-            f"the ankle strategy needs the retargeted pattern's reference, got {pattern!r}"
+            f"the balance measures need the retargeted pattern's reference, got {pattern!r}"
         )
     sim, _ = build_simulation("human25", with_embedded=False)
     sim.reset_standing()
     player = GaitPlayer("human25", pattern, gait_source)
+    if setup.retargets:
+        player.leg_laws = human25_pattern(player.gait, setup)
     total = float(duration) if duration is not None else player.duration
     if total <= 0:
         raise ValueError(f"duration must be > 0 s, got {total}")
     balance = None
-    if ankle_dcm > 0:
+    if ankle_dcm > 0 or setup.legs:
         from robian_control.balance import (
             BalanceController,
             FootKinematics,
@@ -96,8 +113,15 @@ def run_human_walk(
             strokes={},
             dt=1.0 / sim.control_rate,
             enabled=False,  # no moving masses on the manikin
-            legs=LegStrategyGains(ankle_dcm=ankle_dcm, mass=mass),
+            legs=LegStrategyGains(ankle_dcm=ankle_dcm, mass=mass, **setup.legs),
         )
+    feet = None
+    if setup.foot_roll > 0:
+        from robian_control.balance import FootKinematics
+
+        feet = FootRollCompensation(FootKinematics(sim.model), setup.foot_roll)
+    launch = next(st.t0 for st in player.gait.stages if st.name == "launching")
+    upper = UpperSwing(setup.upper_swing, launch)
     n = round(total * sim.control_rate)
     p0 = None
     fell = None
@@ -128,9 +152,13 @@ def run_human_walk(
             )  # fmt: skip
             for name, off in out.leg_offsets.items():
                 q[leg.names.index(name)] += off
+        if feet is not None:
+            offs = feet.offsets(obs.joint_names, obs.q, obs.imu_quat_wxyz, obs.foot_normal_force)
+            for name, off in offs.items():
+                q[leg.names.index(name)] += off
         sim.apply_command(leg.names, q, leg.qd)
         up = targets[contract.UPPER_COMMAND.name]
-        sim.apply_command(up.names, up.q, up.qd)
+        sim.apply_command(up.names, *upper.apply(t, up.q, up.qd))
         sim.step()
     d = obs.base_pos - p0
     return HumanWalkResult(
@@ -146,10 +174,30 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=None, help="[s], default: the schedule")
     p.add_argument("--gait", default="normative")
     p.add_argument("--json", action="store_true")
+    p.add_argument(
+        "--setup", choices=sorted(SETUPS), help="a HumanWalkSetup; the options below override it"
+    )
+    p.add_argument("--foot-roll", type=float, default=None)
+    p.add_argument("--upper-swing", type=float, default=None)
+    p.add_argument("--walk", type=json.loads, default=None, help="WalkParams overrides (JSON)")
+    p.add_argument("--legs", type=json.loads, default=None, help="LegStrategyGains (JSON)")
+    p.add_argument("--options", type=json.loads, default=None, help="PlanOptions (JSON)")
+    p.add_argument("--human-plan", action="store_true", default=None)
     a = p.parse_args(argv)
     try:
-        r = run_human_walk(a.pattern, a.duration, a.ankle_dcm, a.gait)
-    except ValueError as exc:
+        setup = SETUPS[a.setup] if a.setup else HumanWalkSetup()
+        over = {
+            k: v
+            for k, v in (("foot_roll", a.foot_roll), ("upper_swing", a.upper_swing),
+                         ("walk", a.walk), ("legs", a.legs), ("options", a.options),
+                         ("human_plan", a.human_plan))
+            if v is not None
+        }  # fmt: skip
+        if a.ankle_dcm or a.setup is None:
+            over["ankle_dcm"] = a.ankle_dcm
+        setup = replace(setup, **over)
+        r = run_human_walk(a.pattern, a.duration, 0.0, a.gait, setup=setup)
+    except (ValueError, TypeError) as exc:
         print(f"{p.prog}: error: {exc}", file=sys.stderr)
         return 1
     if a.json:

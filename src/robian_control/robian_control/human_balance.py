@@ -1,0 +1,200 @@
+"""Balance measures of the human25 manikin's retargeted walk (DESIGN 7.1: its legs may follow
+the retargeting, reported as such; the raw replay stays the baseline).
+
+The manikin has no moving masses and the anthropometric foot (0.160 x 0.0605 m, sprung toe),
+which is kept: everything here is control or pattern, never a force but ground contact.
+
+Why the manikin falls sideways on the first step (measured with robian_control.human_walk):
+the loaded narrow foot rolls on its contact springs (4 x 3 points at 50 kN/m: a roll stiffness
+of about 150-190 N m/rad, near the body's toppling stiffness m g h = 147 N m/rad at 25 kg and
+0.6 m), in series with the ankle servo (1000 N m/rad): the foot rolls onto its outer edge
+(1 deg in the weight shift, 3 deg by mid-stance) and the whole body leans with it, 1-2 cm
+beyond the planned CoM, which the ankle DCM law alone cannot bring back. The measures:
+
+- foot_roll: the loaded ankles' roll targets follow a share of the sole's roll in the world
+  (IMU orientation + joint encoders, FootKinematics), so the leg's attitude, not the foot's,
+  is what the ankle servo holds (the ankle compliance compensation of position-controlled
+  humanoids; gain 1 would leave the foot free on its edge, 0.5 is measured best);
+- upper_swing: the human upper-body laws' motion about their posture at the start of the
+  launching stage, scaled (the arms and trunk swing of a 0.43 m human step; the retargeted
+  step is 0.25 m, and the full swing turned the narrow feet about the vertical: yaw drift);
+- the pattern: wider steps (0.14 m between the feet's centres instead of 0.10), a lower heel
+  rise at lift-off (10 deg instead of 20: the trailing foot's push-off on the narrow sprung
+  foot jolted the stance) with the stance knee allowed to 45.8 deg (the lower heel rise needs
+  more knee flexion, PatternError otherwise);
+- the leg strategies of robian_control.balance: ankle DCM (1.5) and stance-hip pelvis attitude
+  (0.8, as robian16).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from robian_msgs_py import contract
+
+#: [N] a foot carries load above this (as balance.LOAD_THRESHOLD_N's role)
+FOOT_LOADED_N = 20.0
+
+
+@dataclass(frozen=True)
+class HumanWalkSetup:
+    """The human25 retargeted walk's options (defaults: the open-loop retargeted replay).
+
+    ankle_dcm: LegStrategyGains.ankle_dcm [-]; legs: other LegStrategyGains fields;
+    walk: WalkParams overrides; options: PlanOptions overrides; human_plan: plan with
+    human25's foot width and CoM model (upper body in its walking posture) instead of
+    robian16's; foot_roll: share [-] of the loaded sole's world roll added to its ankle roll
+    target (FootRollCompensation); upper_swing: scale [-] of the upper-body laws' motion about
+    their posture at the launching stage's start (1: the human laws).
+    """
+
+    ankle_dcm: float = 0.0
+    legs: dict = field(default_factory=dict)
+    walk: dict = field(default_factory=dict)
+    options: dict = field(default_factory=dict)
+    human_plan: bool = False
+    foot_roll: float = 0.0
+    upper_swing: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (("ankle_dcm", 0.0, 10.0), ("foot_roll", 0.0, 1.0),
+                             ("upper_swing", 0.0, 1.0)):  # fmt: skip
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f"{name} must be a number in [{lo}, {hi}], got {v!r}")
+
+    @property
+    def retargets(self) -> bool:
+        """Whether the leg pattern differs from GaitPlayer's default retargeting."""
+        return bool(self.human_plan or self.walk or self.options)
+
+
+#: The best measured setup (robian_control.human_walk --setup balanced): the manikin walks
+#: about 1.4 m and falls in the stopping stage at about 6.0 s instead of 3.4 s (ankle DCM
+#: alone); the numbers are sensitive (neighbouring gains fall between 4.4 and 6.1 s).
+BALANCED = HumanWalkSetup(
+    ankle_dcm=1.5,
+    legs={"pelvis_attitude": 0.8},
+    walk={"step_width": 0.14, "toe_off_pitch": math.radians(10.0)},
+    options={"knee_max": 0.8},
+    foot_roll=0.5,
+    upper_swing=0.5,
+)
+
+SETUPS = {"open": HumanWalkSetup(), "dcm": HumanWalkSetup(ankle_dcm=1.5), "balanced": BALANCED}
+
+
+class FootRollCompensation:
+    """Ankle roll offsets [rad] that hold the leg's attitude instead of the foot's.
+
+    kinematics: a balance.FootKinematics of the walking model; gain: share [-] of the sole's
+    roll in the world added to the loaded ankle's roll target (an ankle roll turns the foot
+    about +x relative to the shank, so foot roll = shank roll + ankle angle), weighted by the
+    foot's share of the load; limit: offset bound [rad].
+    """
+
+    def __init__(self, kinematics, gain: float, limit: float = 0.1):
+        self.kinematics, self.gain, self.limit = kinematics, float(gain), float(limit)
+
+    def offsets(
+        self,
+        joint_names,
+        q: np.ndarray,
+        imu_quat_wxyz: np.ndarray,
+        normal_force: dict[str, float],
+    ) -> dict[str, float]:
+        """{"<side>_ankle_roll": offset [rad]} for the loaded feet; q: joint positions [rad];
+        normal_force: measured vertical load per foot [N]."""
+        load = {s: max(float(normal_force[s]), 0.0) for s in contract.SIDES}
+        total = sum(load.values())
+        if total < FOOT_LOADED_N or self.gain == 0.0:
+            return {}
+        poses = self.kinematics.sole_poses(joint_names, q, imu_quat_wxyz)
+        out = {}
+        for s in contract.SIDES:
+            if load[s] < FOOT_LOADED_N:
+                continue
+            rot = poses[s][1]
+            roll = math.atan2(rot[2, 1], rot[2, 2])
+            off = self.gain * load[s] / total * roll
+            out[f"{s}_ankle_roll"] = float(np.clip(off, -self.limit, self.limit))
+        return out
+
+
+def human25_geometry():
+    """human25's leg geometry for the planner [m]: robian16's legs (the same builder) with
+    the anthropometric foot's width. The heel rise pivots at the toe tip as for robian16's
+    rigid sole: pivoting at human25's metatarsal joint (toe_joint_x) fell earlier (measured:
+    2.8 s against 3.4 s with the ankle DCM strategy at 1.5)."""
+    from robian_control.pattern.geometry import robian16_geometry
+    from robian_sim.models.geometry import leg_geometry
+    from robian_sim.params import load_params
+
+    params = dict(load_params())
+    params.pop("robot_foot", None)  # human25 keeps the anthropometric foot
+    width = float(leg_geometry(params=params)["foot_width"])
+    return replace(robian16_geometry(), foot_width=width)
+
+
+def human25_com_model(gait: Any):
+    """Whole-body CoM of human25 for the planner, the upper body in the posture the human
+    laws (gait) take at the start of the launching stage (trunk lean, arms), which the
+    planner's default robian16 model (upright, the RPPP's masses) lacks."""
+    import mujoco
+
+    from robian_control.pattern.wholebody import MujocoCoM
+    from robian_sim.models.builder import build_model
+
+    t0 = next(st.t0 for st in gait.stages if st.name == "launching")
+    q, _, _ = gait.evaluate(t0)
+    names = list(gait.joint_names)
+    posture = {n: float(q[names.index(n)]) for n in contract.UPPER_JOINTS}
+
+    class _PosedCoM(MujocoCoM):
+        def set_state(self, pelvis_pos, q_legs):
+            # qpos0 is MuJoCo's reference configuration (a hinge turns by qpos - qpos0), so
+            # the posture goes into qpos, after the base class has set the legs.
+            super().set_state(pelvis_pos, q_legs)
+            for n, v in posture.items():
+                self.data.qpos[self.model.jnt_qposadr[self.model.joint(n).id]] = v
+            mujoco.mj_kinematics(self.model, self.data)
+            mujoco.mj_comPos(self.model, self.data)
+
+    return _PosedCoM(build_model("human25"), contract.LEG_JOINTS)
+
+
+def human25_pattern(gait: Any, setup: HumanWalkSetup):
+    """The retargeted leg pattern for human25: gait (robian_sim.gait laws) gives the timing;
+    setup.walk / options override WalkParams / PlanOptions; setup.human_plan plans with
+    human25's foot width and CoM model. Raises pattern.PatternError if no plan follows."""
+    from robian_control.pattern import retarget
+    from robian_control.pattern.footsteps import WalkParams
+    from robian_control.pattern.geometry import robian16_geometry
+    from robian_control.pattern.retarget import PlanOptions, params_from_gait
+
+    geom = human25_geometry() if setup.human_plan else robian16_geometry()
+    com = human25_com_model(gait) if setup.human_plan else None
+    params = params_from_gait(gait, geom, replace(WalkParams(), **setup.walk))
+    opts = replace(PlanOptions(), **setup.options)
+    return retarget(gait, geometry=geom, params=params, com_model=com, options=opts)
+
+
+class UpperSwing:
+    """The upper-body targets after t_from [s] scaled about their first posture q0 there:
+    q0 + scale (q - q0), qd scaled alike (scale 1: unchanged)."""
+
+    def __init__(self, scale: float, t_from: float):
+        self.scale, self.t_from = float(scale), float(t_from)
+        self._q0: np.ndarray | None = None
+
+    def apply(self, t: float, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q [rad], qd [rad/s]) at time t [s]."""
+        if self.scale == 1.0 or t <= self.t_from:
+            return q, qd
+        if self._q0 is None:
+            self._q0 = np.array(q, dtype=float)
+        return self._q0 + self.scale * (np.asarray(q) - self._q0), self.scale * np.asarray(qd)
