@@ -24,6 +24,13 @@ beyond the planned CoM, which the ankle DCM law alone cannot bring back. The mea
   more knee flexion, PatternError otherwise);
 - the leg strategies of robian_control.balance: ankle DCM (1.5) and stance-hip pelvis attitude
   (0.8, as robian16).
+
+Tried and not kept (measured with the rest of BALANCED): a trunk strategy on the lumbar joints
+(roll or pitch against the pelvis tilt, gain 0.5: 5.7 / 5.6 s against 6.0 s), capture-point
+stepping (LegStrategyGains.step_dcm 0.5-1.5: 2.8-4.6 s, the steps walk off sideways),
+swing_world (3.3-3.6 s), stiffer ankle gains (3: 4.5 s, 5: 2.9 s), foot pitch compensation
+(5.0 s), the heel rise about human25's toe joint (2.8 s at ankle DCM 1.5 alone) and shorter
+steps (0.20 m: 3.4 s; 0.22 m: 6.1 s).
 """
 
 from __future__ import annotations
@@ -73,9 +80,11 @@ class HumanWalkSetup:
         return bool(self.human_plan or self.walk or self.options)
 
 
-#: The best measured setup (robian_control.human_walk --setup balanced): the manikin walks
-#: about 1.4 m and falls in the stopping stage at about 6.0 s instead of 3.4 s (ankle DCM
-#: alone); the numbers are sensitive (neighbouring gains fall between 4.4 and 6.1 s).
+#: The measured setup (robian_control.human_walk --setup balanced): the manikin walks 0.92 m
+#: and falls at 4.96 s (ankle DCM alone: 0.10 m, 3.41 s, sideways), in the last cycle. The
+#: outcome is sensitive: single gains changed by 10-20 % fall between 3.6 and 6.2 s (median
+#: 5.6 s, up to 1.4 m; foot_roll 0.6: 3.6 s), and the late falls are forward in the stopping
+#: stage (the CoM runs 5-6 cm ahead of the plan and the stance foot tips onto its forefoot).
 BALANCED = HumanWalkSetup(
     ankle_dcm=1.5,
     legs={"pelvis_attitude": 0.8},
