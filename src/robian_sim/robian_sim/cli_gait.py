@@ -161,6 +161,27 @@ def _info(laws) -> None:
         print(line)
 
 
+def _export_pattern(args, laws, out: Path) -> int:
+    """robian16's retargeted walking pattern (robian_control.pattern) as CSV and figure."""
+    if args.model != "robian16":
+        raise CliError(f"--pattern retargeted is robian16's; got --model {args.model}")
+    try:
+        from robian_control.pattern import PatternError, plot_pattern, retarget
+        from robian_control.pattern.export import write_csv as write_pattern_csv
+    except ImportError as exc:  # the pattern lives in robian_control
+        raise CliError(f"--pattern retargeted needs robian_control: {exc}") from None
+    try:
+        pattern = retarget(laws)  # the gait_player's pattern: the same defaults
+    except PatternError as exc:
+        raise CliError(str(exc)) from None
+    write_pattern_csv(pattern, out, args.rate)
+    print(f"wrote {out} (retargeted pattern, {args.rate:g} Hz, {pattern.t_end:.2f} s)")
+    if args.plot:
+        plot_pattern(pattern, Path(args.plot))
+        print(f"wrote {args.plot}")
+    return 0
+
+
 def main(argv: list[str], prog: str) -> int:
     """Entry point of `robian gait`."""
     ap = parser(prog, "export and plot the gait laws (paper II, DESIGN 1 item 5)")
@@ -177,6 +198,13 @@ def main(argv: list[str], prog: str) -> int:
     )
     ex.add_argument(
         "--derivatives", action="store_true", help="also write velocity and acceleration columns"
+    )
+    ex.add_argument(
+        "--pattern",
+        choices=("human", "retargeted"),
+        default="human",
+        help="human: the human laws (default); retargeted: robian16's walking pattern "
+        "(leg laws q, q', q'' and the stage; the plot shows footprints, ZMP and CoM)",
     )
     inf = sub.add_parser("info", help="stages, sagittal features and the IK report")
     _add_common(inf)
@@ -197,6 +225,8 @@ def main(argv: list[str], prog: str) -> int:
     if not 1.0 <= args.rate <= 10000.0:
         raise CliError(f"--rate {args.rate} Hz is outside [1, 10000] Hz")
     out = Path(args.out)
+    if args.pattern == "retargeted":
+        return _export_pattern(args, laws, out)
     n = write_csv(laws, out, args.rate, args.derivatives)
     print(
         f"wrote {out} ({n} rows x {len(laws.joint_names)} joints, {args.rate:g} Hz, "
