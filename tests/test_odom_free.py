@@ -136,3 +136,31 @@ def test_external_robot_gives_the_same_commands(live, tmp_path):
     assert got[c.JOINT_STATES.name] == ref[c.JOINT_STATES.name]
     _assert_same_controller_outputs(ref, got, "with an external sim_node")
     assert "fell" in proc.stdout  # it had /odom: the walk was evaluated
+
+
+def test_torso_wrench_node_only_for_a_robot_without_one(tmp_path):
+    """--torso-wrench starts torso_wrench beside an external robot; sim_node has its own."""
+    from robian_control import cli_walk
+    from robian_msgs_py.cli.common import CliError
+    from robian_msgs_py.env import ensure_workspace_env
+
+    ensure_workspace_env()
+    args = SimpleNamespace(
+        scenario="robian",
+        pattern="retargeted",
+        no_zmp=False,
+        clock="lockstep",
+        duration=DURATION,
+        gait="normative",
+        rate=c.CONTROL_RATE_HZ,
+        dt=c.PHYSICS_DT,
+        robot="external",
+        lockstep_timeout=None,
+        torso_wrench=True,
+    )
+    names = [name for name, _ in cli_walk.build_graph(args, tmp_path / "bag")]
+    assert "torso_wrench" in names and "sim_node" not in names
+    args.robot = "sim"
+    assert "torso_wrench" not in [name for name, _ in cli_walk.build_graph(args, tmp_path / "b")]
+    with pytest.raises(CliError, match="--torso-wrench"):
+        cli_walk.main(["--torso-wrench", "--duration", "0.1"])

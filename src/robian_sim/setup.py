@@ -30,6 +30,7 @@ setup(
         "console_scripts": [
             # executables: "<name> = <module>:main"
             "sim_node = robian_sim.sim_node:main",
+            "torso_wrench = robian_sim.torso_wrench_node:main",
         ],
     },
 )

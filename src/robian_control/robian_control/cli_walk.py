@@ -267,6 +267,13 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         nodes.append(("sim_node", [str(sim), *ros_args(sim_params)]))
     elif robot == "replay":
         nodes.append(("robot", replay_command(bag, model, args.clock, subscribers)))
+    if robot != "sim" and getattr(args, "torso_wrench", False):
+        # a robot without the realistic upper body: the GSE's input, stamped with its ticks
+        tw = {"gait_source": args.gait, "expected_readers": [f"{c.TORSO_WRENCH.name}:2"]}
+        tw["use_sim_time"] = True
+        nodes.append(
+            ("torso_wrench", [str(find_executable("robian_sim", "torso_wrench")), *ros_args(tw)])
+        )
     return nodes
 
 
@@ -327,6 +334,12 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
         "or none started (a driver already on the graph)",
     )
     p.add_argument(
+        "--torso-wrench",
+        action="store_true",
+        help="with --robot external|replay:BAG: start torso_wrench, the embedded upper "
+        "body's wrench for each robot tick (for a robot that publishes no /torso/wrench)",
+    )
+    p.add_argument(
         "--lockstep-timeout",
         type=float,
         default=None,
@@ -354,6 +367,8 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     )
     args = p.parse_args(argv)
     robot, _ = parse_robot(args.robot)
+    if args.torso_wrench and robot == "sim":
+        raise CliError("--torso-wrench is for --robot external|replay:BAG (sim_node has its own)")
     out = args.out or _default_out(args.scenario)
     if out.exists():
         raise CliError(f"output directory {str(out)!r} exists already")
