@@ -22,12 +22,11 @@ STROKE_X = 0.12  # [m] as robian_gse/test/test_realistic_equivalence.py
 
 def stream(seconds: float = 4.8) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t [s], stamps [ns], wrench (N, 6) REP-103 [N, N m]) of the embedded upper body."""
-    from robian_sim import models
     from robian_sim.gait import load_gait
     from robian_sim.sim_core import EmbeddedUpperBody
 
     upper = load_gait("normative").subset(contract.UPPER_JOINTS)
-    body = EmbeddedUpperBody(models.build_spec("upper_body").compile())
+    body = EmbeddedUpperBody.build()
     t = np.arange(0.0, seconds, 1.0 / RATE)
     q, qd, qdd = (np.asarray(a, dtype=float) for a in upper.evaluate(t))
     if q.shape[0] != len(t):

@@ -184,9 +184,8 @@ def contact_grid_simulation(
     sim_core._add_imu_sensors(spec)  # as build_simulation does
     spec.option.timestep = dt
     model = spec.compile()
-    up = models.build_spec("upper_body").compile()
     return sim_core.Simulation(
-        model, "robian16", control_rate=rate, embedded=sim_core.EmbeddedUpperBody(up)
+        model, "robian16", control_rate=rate, embedded=sim_core.EmbeddedUpperBody.build()
     )
 
 

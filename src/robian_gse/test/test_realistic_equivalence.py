@@ -39,13 +39,12 @@ RATE = 500.0
 
 @pytest.fixture(scope="module")
 def run():
-    from robian_sim import models
     from robian_sim.gait import load_gait
     from robian_sim.sim_core import EmbeddedUpperBody
 
     laws = load_gait("normative")
     upper = laws.subset(contract.UPPER_JOINTS)
-    body = EmbeddedUpperBody(models.build_spec("upper_body").compile())
+    body = EmbeddedUpperBody.build()
     t = np.arange(0.0, laws.duration, 1.0 / RATE)
     q, qd, qdd = (np.asarray(a, dtype=float) for a in upper.evaluate(t))
     if q.shape[0] != len(t):

@@ -164,6 +164,36 @@ class EmbeddedUpperBody:
         t = r @ d.sensordata[self._tadr : self._tadr + 3]
         return np.concatenate([f, t])
 
+    @classmethod
+    def build(
+        cls, mass: float | None = None, height: float | None = None, params: dict | None = None
+    ) -> EmbeddedUpperBody:
+        """The upper body of the manikin of mass [kg] and height [m] (None: the parameter
+        file's), from params (a loaded parameter file; None: the shipped one)."""
+        from robian_sim import models
+
+        spec = models.build_spec("upper_body", mass=mass, height=height, params=params)
+        return cls(spec.compile())
+
+
+class UpperBodyLaws:
+    """The upper-body joints' laws of a gait, in contract.UPPER_JOINTS order: what animates
+    the embedded upper body (paper III.A).
+
+    gait: robian_sim.gait laws with (at least) the upper-body joints.
+    """
+
+    def __init__(self, gait):
+        self.gait = gait
+        names = list(gait.joint_names)
+        self._idx = np.array([names.index(n) for n in contract.UPPER_JOINTS])
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, q', q'') of the upper-body joints at schedule time t [s]."""
+        q, qd, qdd = self.gait.evaluate(t)
+        i = self._idx
+        return np.asarray(q)[i], np.asarray(qd)[i], np.asarray(qdd)[i]
+
 
 class Simulation:
     """A walking model (human25 or robian16) on flat ground, stepped tick by tick.
@@ -499,8 +529,5 @@ def build_simulation(
     spec.option.timestep = dt
     model = spec.compile()
     xml = spec.to_xml()
-    embedded = None
-    if with_embedded:
-        up = models.build_spec("upper_body", mass=mass, height=height, params=params)
-        embedded = EmbeddedUpperBody(up.compile())
+    embedded = EmbeddedUpperBody.build(mass, height, params) if with_embedded else None
     return Simulation(model, kind, control_rate=control_rate, embedded=embedded), xml

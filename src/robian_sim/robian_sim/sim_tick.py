@@ -20,7 +20,7 @@ import numpy as np
 
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
-from robian_sim.sim_core import Observation, Simulation
+from robian_sim.sim_core import Observation, Simulation, UpperBodyLaws
 
 #: Diagnostics are published every this many ticks.
 DIAG_EVERY_TICKS = 50
@@ -57,8 +57,7 @@ class SimTick:
         self.reject_reasons: dict[str, int] = {}
         self.fell_at: float | None = None
         self.step_cost_s = 0.0
-        names = list(gait.joint_names)
-        self._upper_idx = np.array([names.index(n) for n in contract.UPPER_JOINTS])
+        self._upper = UpperBodyLaws(gait)
 
     # -------------------------------------------------------------- commands
     def _reject(self, reason: str) -> str:
@@ -90,9 +89,7 @@ class SimTick:
     # ----------------------------------------------------------------- state
     def upper_laws(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Upper-body (q, q', q'') of the gait laws at t [s]."""
-        q, qd, qdd = self.gait.evaluate(t)
-        i = self._upper_idx
-        return np.asarray(q)[i], np.asarray(qd)[i], np.asarray(qdd)[i]
+        return self._upper(t)
 
     def state_messages(self, obs: Observation) -> list[tuple[str, object]]:
         """(topic, message) of everything the robot publishes for the tick, in order."""

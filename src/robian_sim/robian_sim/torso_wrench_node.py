@@ -27,6 +27,7 @@ from robian_msgs_py.publishing import (
     declare_expected_readers,
     publish_reliably,
 )
+from robian_sim.sim_core import EmbeddedUpperBody, UpperBodyLaws
 
 
 class EmbeddedWrenchSource:
@@ -38,19 +39,12 @@ class EmbeddedWrenchSource:
     """
 
     def __init__(self, gait, mass: float | None = None, height: float | None = None, params=None):
-        from robian_sim import models
-        from robian_sim.sim_core import EmbeddedUpperBody
-
-        spec = models.build_spec("upper_body", mass=mass, height=height, params=params)
-        self.embedded = EmbeddedUpperBody(spec.compile())
-        self.gait = gait
-        names = list(gait.joint_names)
-        self._upper = np.array([names.index(n) for n in contract.UPPER_JOINTS])
+        self.embedded = EmbeddedUpperBody.build(mass, height, params)
+        self.laws = UpperBodyLaws(gait)
 
     def wrench(self, t: float) -> np.ndarray:
         """[Fx Fy Fz Mx My Mz] at the embedding point [N, N m] at schedule time t [s]."""
-        q, qd, qdd = (np.asarray(a)[self._upper] for a in self.gait.evaluate(t))
-        return self.embedded.wrench(q, qd, qdd)
+        return self.embedded.wrench(*self.laws(t))
 
 
 class TorsoWrenchNode(Node):
@@ -73,7 +67,7 @@ class TorsoWrenchNode(Node):
             self.get_parameter("height").value or None,
             load_params(self.get_parameter("params_file").value or None),
         )
-        self.duration = float(gait.duration)
+        self.duration = float(gait.duration)  # after its end the laws hold still (sim_node's)
         self.finished = False
         self.create_subscription(
             contract.RUN_STATE.msg_class,
@@ -95,7 +89,7 @@ class TorsoWrenchNode(Node):
 
     def _on_state(self, msg) -> None:
         stamp = cv.time_to_ns(msg.header.stamp)
-        wrench = self.source.wrench(min(stamp * 1e-9, self.duration))
+        wrench = self.source.wrench(stamp * 1e-9)
         publish_reliably(self.pub, cv.wrench_msg(stamp, contract.FRAME_EMBEDDING, wrench))
 
     def _on_run_state(self, msg) -> None:
