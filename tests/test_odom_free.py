@@ -20,7 +20,6 @@ import subprocess
 import sys
 from collections import defaultdict
 from pathlib import Path
-from types import SimpleNamespace
 
 import pytest
 from mcap.reader import make_reader
@@ -99,24 +98,13 @@ def test_replayed_robot_without_odom_gives_the_same_commands(live, tmp_path):
 
 def test_external_robot_gives_the_same_commands(live, tmp_path):
     """sim_node started on its own (a driver), the graph with --robot external."""
-    from robian_control.cli_walk import build_graph
+    from robian_control.cli_walk import build_graph, parse_args
     from robian_msgs_py.env import ensure_workspace_env
 
     ensure_workspace_env()
     _, ref = live
     out = tmp_path / "external"
-    args = SimpleNamespace(
-        scenario="robian",
-        pattern="retargeted",
-        no_zmp=False,
-        clock="lockstep",
-        duration=DURATION,
-        gait="normative",
-        rate=c.CONTROL_RATE_HZ,
-        dt=c.PHYSICS_DT,
-        robot="sim",
-        lockstep_timeout=None,
-    )
+    args = parse_args(["--duration", str(DURATION)])
     # the command line robian walk would use for its own sim_node: the same robot
     (sim_cmd,) = [cmd for name, cmd in build_graph(args, out) if name == "sim_node"]
     log = tmp_path / "driver.log"
@@ -145,19 +133,8 @@ def test_torso_wrench_node_only_for_a_robot_without_one(tmp_path):
     from robian_msgs_py.env import ensure_workspace_env
 
     ensure_workspace_env()
-    args = SimpleNamespace(
-        scenario="robian",
-        pattern="retargeted",
-        no_zmp=False,
-        clock="lockstep",
-        duration=DURATION,
-        gait="normative",
-        rate=c.CONTROL_RATE_HZ,
-        dt=c.PHYSICS_DT,
-        robot="external",
-        lockstep_timeout=None,
-        torso_wrench=True,
-    )
+    argv = ["--duration", str(DURATION), "--robot", "external", "--torso-wrench"]
+    args = cli_walk.parse_args(argv)
     names = [name for name, _ in cli_walk.build_graph(args, tmp_path / "bag")]
     assert "torso_wrench" in names and "sim_node" not in names
     args.robot = "sim"

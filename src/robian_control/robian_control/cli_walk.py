@@ -19,6 +19,7 @@ The robot (`--robot`, DESIGN section 3 "Hardware in the loop"):
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import threading
@@ -182,7 +183,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     """The (name, argv) of every node process of the scenario, recorder first."""
     model = "robian16" if args.scenario == "robian" else "human25"
     rate = float(args.rate)
-    robot, bag = parse_robot(getattr(args, "robot", "sim"))
+    robot, bag = parse_robot(args.robot)
     # a robot silent for 2.5 periods is stopped (at least the 10 ms of realtime.py)
     silence = max(realtime.SILENCE_TIMEOUT_S, 2.5 / rate)
     common = {"use_sim_time": True, "clock_mode": args.clock, "silence_timeout": silence}
@@ -196,9 +197,9 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     }
     if args.duration:
         sim_params["duration"] = float(args.duration)
-    if getattr(args, "lockstep_timeout", None):
+    if args.lockstep_timeout:
         sim_params["lockstep_timeout"] = float(args.lockstep_timeout)
-    if getattr(args, "stop_after_fall", None) is not None:
+    if args.stop_after_fall is not None:
         sim_params["stop_after_fall"] = float(args.stop_after_fall)
     subscribers = 2  # the recorder and gait_player listen to /joint_states
     nodes: list[tuple[str, list[str]]] = []
@@ -212,7 +213,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     # is one of them), so that tick 0 is in the bag however slow discovery is.
     c = contract
     # DCM ankle strategy (zmp_controller -> /zmp_controller/leg_correction -> gait_player)
-    ankle = model == "robian16" and not args.no_zmp and not getattr(args, "no_ankle", False)
+    ankle = model == "robian16" and not args.no_zmp and not args.no_ankle
     player = {
         "model": model,
         "pattern": args.pattern,
@@ -267,7 +268,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         nodes.append(("sim_node", [str(sim), *ros_args(sim_params)]))
     elif robot == "replay":
         nodes.append(("robot", replay_command(bag, model, args.clock, subscribers)))
-    if robot != "sim" and getattr(args, "torso_wrench", False):
+    if robot != "sim" and args.torso_wrench:
         # a robot without the realistic upper body: the GSE's input, stamped with its ticks
         tw = {"gait_source": args.gait, "expected_readers": [f"{c.TORSO_WRENCH.name}:2"]}
         tw["use_sim_time"] = True
@@ -305,8 +306,8 @@ def replay_command(bag: Path, model: str, clock: str, readers: int) -> list[str]
     return cmd
 
 
-def main(argv: list[str], prog: str = "robian walk") -> int:
-    """Run a walk; exit 0 when the run completed (fallen or not), 1 when it aborted."""
+def parse_args(argv: list[str], prog: str = "robian walk") -> argparse.Namespace:
+    """The options of `robian walk` (CliError for a bad combination)."""
     p = parser(prog, __doc__.splitlines()[0])
     p.add_argument("--scenario", choices=SCENARIOS, default="robian")
     p.add_argument(
@@ -369,11 +370,18 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     robot, _ = parse_robot(args.robot)
     if args.torso_wrench and robot == "sim":
         raise CliError("--torso-wrench is for --robot external|replay:BAG (sim_node has its own)")
+    if args.duration < 0:
+        raise CliError(f"--duration must be >= 0 s, got {args.duration}")
+    return args
+
+
+def main(argv: list[str], prog: str = "robian walk") -> int:
+    """Run a walk; exit 0 when the run completed (fallen or not), 1 when it aborted."""
+    args = parse_args(argv, prog)
+    robot, _ = parse_robot(args.robot)
     out = args.out or _default_out(args.scenario)
     if out.exists():
         raise CliError(f"output directory {str(out)!r} exists already")
-    if args.duration < 0:
-        raise CliError(f"--duration must be >= 0 s, got {args.duration}")
     try:
         graph = build_graph(args, out)
     except LaunchError as exc:
