@@ -20,6 +20,8 @@ from robian_msgs_py.decoded import read_decoded
 
 #: A foot carrying more than this fraction of body weight is in stance.
 STANCE_LOAD_FRACTION = 0.1
+#: A stance lasts at least this many samples (shorter: contact flicker).
+MIN_STANCE_SAMPLES = 5
 #: Issue 9: the filtered ZMP at least this far inside the supporting sole outline(s) [m].
 ZMP_MARGIN_M = 0.010
 #: Cut-off of the ZMP low-pass filter [Hz] (zmp_controller's default).
@@ -167,10 +169,11 @@ def summarize(bag: Path, model_kind: str | None = None) -> WalkSummary:
         model_kind = "robian16" if "rppp_yaw" in js[0].name else "human25"
     s.model = model_kind or ""
     if js and model_kind:
-        _foot_slip(s, model_kind, odom, js, msgs)
+        poses = _sole_poses(model_kind, odom, js, msgs)
+        _foot_slip(s, poses)
         _tracking(s, js, msgs.get(contract.LEG_COMMAND.name, []))
         _rppp_ranges(s, js)
-        _zmp_and_legs(s, model_kind, odom, js, msgs)
+        _zmp_and_legs(s, poses, js)
     for d in msgs.get(contract.DIAGNOSTICS.name, []):
         vals = cv.diagnostic_values(d).get("zmp_controller")
         if vals and "stroke_clamps" in vals:
@@ -182,8 +185,23 @@ def summarize(bag: Path, model_kind: str | None = None) -> WalkSummary:
     return s
 
 
-def _foot_slip(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -> None:
-    """Slip per stance: horizontal travel of each sole site while it is loaded."""
+@dataclass
+class _SolePoses:
+    """The sole sites tick by tick, placed by /odom and the joint states (kinematics only).
+
+    pos: {side: (n, 3)} [m]; rot: {side: (n, 3, 3)} world from sole; wrench: {side: (n, 6)}
+    recorded ground-on-foot wrenches [N, N m]; weight: body weight [N]; n: ticks.
+    """
+
+    pos: dict[str, np.ndarray]
+    rot: dict[str, np.ndarray]
+    wrench: dict[str, np.ndarray]
+    weight: float
+    n: int
+
+
+def _sole_poses(kind: str, odom: list, js: list, msgs: dict) -> _SolePoses:
+    """One kinematics pass over the run for the slip and ZMP figures."""
     import mujoco
 
     from robian_sim import models
@@ -194,13 +212,11 @@ def _foot_slip(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -> N
     qadr = [m.jnt_qposadr[m.joint(n).id] for n in names]
     free = m.jnt_qposadr[m.body_jntadr[m.body("pelvis").id]]
     sites = {side: m.site(f"{side}_foot_sole").id for side in contract.SIDES}
-    weight = float(np.sum(m.body_mass)) * 9.81
-    load = {
-        "left": [cv.wrench_array(w)[2] for w in msgs.get(contract.FOOT_CONTACT_LEFT.name, [])],
-        "right": [cv.wrench_array(w)[2] for w in msgs.get(contract.FOOT_CONTACT_RIGHT.name, [])],
-    }
-    n = min(len(odom), len(js), len(load["left"]), len(load["right"]))
-    feet = {side: np.zeros((n, 2)) for side in sites}
+    topics = {"left": contract.FOOT_CONTACT_LEFT.name, "right": contract.FOOT_CONTACT_RIGHT.name}
+    wr = {side: [cv.wrench_array(w) for w in msgs.get(t, [])] for side, t in topics.items()}
+    n = min(len(odom), len(js), len(wr["left"]), len(wr["right"]))
+    pos = {side: np.zeros((n, 3)) for side in sites}
+    rot = {side: np.zeros((n, 3, 3)) for side in sites}
     for k in range(n):
         p, q, _, _ = cv.odometry_arrays(odom[k])
         d.qpos[free : free + 3] = p
@@ -208,22 +224,41 @@ def _foot_slip(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -> N
         d.qpos[qadr] = js[k].position
         mujoco.mj_kinematics(m, d)
         for side, sid in sites.items():
-            feet[side][k] = d.site_xpos[sid][:2]
+            pos[side][k] = d.site_xpos[sid]
+            rot[side][k] = d.site_xmat[sid].reshape(3, 3)
+    wrench = {side: np.array(wr[side][:n]).reshape(n, 6) for side in sites}
+    return _SolePoses(pos, rot, wrench, float(np.sum(m.body_mass)) * 9.81, n)
+
+
+def stance_spans(
+    load: np.ndarray, threshold: float, min_samples: int = MIN_STANCE_SAMPLES
+) -> list[tuple[int, int]]:
+    """[(k0, k1)) index spans where load > threshold for at least min_samples samples."""
+    loaded = np.asarray(load) > threshold
+    spans = []
+    k, n = 0, len(loaded)
+    while k < n:
+        if not loaded[k]:
+            k += 1
+            continue
+        j = k
+        while j < n and loaded[j]:
+            j += 1
+        if j - k >= min_samples:
+            spans.append((k, j))
+        k = j
+    return spans
+
+
+def _foot_slip(s: WalkSummary, poses: _SolePoses) -> None:
+    """Slip per stance: horizontal travel of each sole site while it is loaded."""
     slips = []
-    for side in sites:
-        loaded = np.asarray(load[side][:n]) > STANCE_LOAD_FRACTION * weight
-        k = 0
-        while k < n:
-            if not loaded[k]:
-                k += 1
-                continue
-            j = k
-            while j < n and loaded[j]:
-                j += 1
-            if j - k > 5:  # ignore flickers of a few ticks
-                track = feet[side][k:j]
-                slips.append(float(np.max(np.linalg.norm(track - track[0], axis=1))) * 1e3)
-            k = j
+    threshold = STANCE_LOAD_FRACTION * poses.weight
+    for side in contract.SIDES:
+        # more than 5 ticks: flickers of a few ticks are no stance
+        for k, j in stance_spans(poses.wrench[side][:, 2], threshold, min_samples=6):
+            track = poses.pos[side][k:j, :2]
+            slips.append(float(np.max(np.linalg.norm(track - track[0], axis=1))) * 1e3)
     s.slip_per_stance_mm = slips
     s.max_slip_mm = max(slips) if slips else 0.0
 
@@ -296,7 +331,7 @@ def margin_share(t: np.ndarray, margin: np.ndarray, window: tuple[float, float])
     return float(np.mean(np.nan_to_num(margin[w], nan=-1.0) >= ZMP_MARGIN_M))
 
 
-def _zmp_and_legs(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -> None:
+def _zmp_and_legs(s: WalkSummary, poses: _SolePoses, js: list) -> None:
     """ZMP margin shares, peak leg torques, stance knee flexion and human-likeness.
 
     The ZMP is the true one, from the recorded ground-on-foot wrenches at the sole sites
@@ -305,22 +340,11 @@ def _zmp_and_legs(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -
     signed distance to the convex hull of the loaded soles' outlines (rectangles of the
     model's foot length and width), so a foot tipping onto its edge scores ~0.
     """
-    import mujoco
-
     from robian_control.zmp import FootWrench, LowPass
-    from robian_sim import models
 
-    m = models.build_model(kind)
-    d = mujoco.MjData(m)
     outline = sole_outline()
     names = list(js[0].name)
-    qadr = [m.jnt_qposadr[m.joint(n).id] for n in names]
-    free = m.jnt_qposadr[m.body_jntadr[m.body("pelvis").id]]
-    sites = {side: m.site(f"{side}_foot_sole").id for side in contract.SIDES}
-    weight = float(np.sum(m.body_mass)) * 9.81
-    topics = {"left": contract.FOOT_CONTACT_LEFT.name, "right": contract.FOOT_CONTACT_RIGHT.name}
-    wr = {side: [cv.wrench_array(w) for w in msgs.get(t, [])] for side, t in topics.items()}
-    n = min(len(odom), len(js), len(wr["left"]), len(wr["right"]))
+    weight, n = poses.weight, poses.n
     if n < 2:
         return
     t = np.array([cv.time_to_ns(js[k].header.stamp) * 1e-9 for k in range(n)])
@@ -329,16 +353,11 @@ def _zmp_and_legs(s: WalkSummary, kind: str, odom: list, js: list, msgs: dict) -
     knee = {side: names.index(f"{side}_knee_pitch") for side in contract.SIDES}
     knee_max = -np.inf
     for k in range(n):
-        p, q, _, _ = cv.odometry_arrays(odom[k])
-        d.qpos[free : free + 3] = p
-        d.qpos[free + 3 : free + 7] = q
-        d.qpos[qadr] = js[k].position
-        mujoco.mj_kinematics(m, d)
         feet = {}
-        for side, sid in sites.items():
-            pos, rot = d.site_xpos[sid].copy(), d.site_xmat[sid].reshape(3, 3).copy()
-            feet[side] = FootWrench(pos, rot, wr[side][k])
-            if wr[side][k][2] > STANCE_LOAD_FRACTION * weight and WALK_S[0] <= t[k] <= WALK_S[1]:
+        for side in contract.SIDES:
+            w = poses.wrench[side][k]
+            feet[side] = FootWrench(poses.pos[side][k], poses.rot[side][k], w)
+            if w[2] > STANCE_LOAD_FRACTION * weight and WALK_S[0] <= t[k] <= WALK_S[1]:
                 knee_max = max(knee_max, float(js[k].position[knee[side]]))
         margin[k] = sole_margin(feet, weight, outline, lp)
     s.zmp_margin_share_cycles = margin_share(t, margin, CYCLES_S)

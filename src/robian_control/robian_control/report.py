@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from robian_control.evaluation import STANCE_LOAD_FRACTION
+from robian_control.evaluation import STANCE_LOAD_FRACTION, stance_spans
 from robian_control.zmp import FootWrench, convex_hull, zmp_from_feet
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
@@ -48,9 +48,6 @@ GRAVITY = 9.81
 #: A foot is loaded (stance) above this fraction of body weight: the same threshold as
 #: the walk evaluation's slip per stance, so events and stances agree across tools.
 EVENT_LOAD_FRACTION = STANCE_LOAD_FRACTION
-#: Loaded spans shorter than this many samples are contact flickers, not stances
-#: (as robian_control.evaluation's slip per stance).
-MIN_STANCE_SAMPLES = 5
 #: The ZMP margin the walk must keep inside the sole outline [m] (issue 9: 10 mm).
 ZMP_MARGIN_M = 0.010
 
@@ -339,24 +336,6 @@ def polygon_margin(p: np.ndarray, hull: np.ndarray) -> float:
         return float(d_line.min())
     s = np.clip(np.einsum("ij,ij->i", p - a, e) / length**2, 0.0, 1.0)
     return -float(np.min(np.linalg.norm(a + s[:, None] * e - p, axis=1)))
-
-
-def stance_spans(load: np.ndarray, threshold: float) -> list[tuple[int, int]]:
-    """[(k0, k1)) index spans where load > threshold for at least MIN_STANCE_SAMPLES."""
-    loaded = np.asarray(load) > threshold
-    spans = []
-    k, n = 0, len(loaded)
-    while k < n:
-        if not loaded[k]:
-            k += 1
-            continue
-        j = k
-        while j < n and loaded[j]:
-            j += 1
-        if j - k >= MIN_STANCE_SAMPLES:
-            spans.append((k, j))
-        k = j
-    return spans
 
 
 def symmetry_index(left: float, right: float) -> float | None:
