@@ -25,7 +25,7 @@ import os
 import re
 import signal
 import subprocess
-import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +34,7 @@ import rclpy
 
 from robian_msgs_py import contract as c
 from robian_msgs_py import convert as cv
+from robian_msgs_py.testing import spin_until
 
 REPO = Path(__file__).resolve().parents[1]
 ROBIAN = REPO / ".venv" / "bin" / "robian"
@@ -124,15 +125,7 @@ def listener():
         c.DIAGNOSTICS.qos.to_rclpy(),
     )
 
-    def spin_until(cond, timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if cond():
-                return True
-        return False
-
-    yield spin_until, seen
+    yield partial(spin_until, node), seen
     node.destroy_node()
     rclpy.shutdown()
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
 import rclpy
 
 from robian_msgs_py import contract
+from robian_msgs_py.testing import spin_until
 
 REPO = Path(__file__).resolve().parents[1]
 SIM = REPO / "ros_ws" / "install" / "robian_sim" / "lib" / "robian_sim" / "sim_node"
@@ -41,15 +41,6 @@ def listener():
     rclpy.shutdown()
 
 
-def _spin_until(node, cond, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.05)
-        if cond():
-            return True
-    return False
-
-
 def test_sigint_aborts_cleanly(listener):
     node, seen = listener
     proc = subprocess.Popen(
@@ -59,14 +50,14 @@ def test_sigint_aborts_cleanly(listener):
         text=True,
     )
     try:
-        assert _spin_until(node, lambda: len(seen["js"]) > 10, 60.0), "sim_node never ticked"
+        assert spin_until(node, lambda: len(seen["js"]) > 10, 60.0), "sim_node never ticked"
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 130, out[-2000:]
-    assert _spin_until(node, lambda: "aborted" in seen["state"], 10.0), seen["state"]
+    assert spin_until(node, lambda: "aborted" in seen["state"], 10.0), seen["state"]
     assert "Traceback" not in out
 
 

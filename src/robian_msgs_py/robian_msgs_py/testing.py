@@ -15,11 +15,18 @@ project's conftest.py does).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 
 from robian_msgs_py.conformance import ConformanceReport, Tolerances, check_robot
 
-__all__ = ["ConformanceReport", "Tolerances", "assert_conforms", "robot_conformance"]
+__all__ = [
+    "ConformanceReport",
+    "Tolerances",
+    "assert_conforms",
+    "robot_conformance",
+    "spin_until",
+]
 
 
 def robot_conformance(
@@ -44,6 +51,23 @@ def assert_conforms(report: ConformanceReport) -> None:
             + "\n  ".join(lines)
             + tail
         )
+
+
+def spin_until(
+    node, cond: Callable[[], bool], timeout_s: float, alive: Callable[[], bool] | None = None
+) -> bool:
+    """Serve node's callbacks until cond() holds (True) or timeout_s [s] of wall time pass
+    (False); False at once when alive() turns false (the process under test ended)."""
+    import rclpy
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if alive is not None and not alive():
+            return False
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if cond():
+            return True
+    return False
 
 
 try:

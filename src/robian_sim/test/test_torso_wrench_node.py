@@ -8,7 +8,6 @@ what sim_node publishes for the same tick (robian_sim.sim_tick, the simulator's 
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -17,6 +16,7 @@ import rclpy
 from robian_msgs_py import contract as c
 from robian_msgs_py import convert as cv
 from robian_msgs_py.launch import NodeProcess
+from robian_msgs_py.testing import spin_until
 from robian_sim.gait import load_gait
 from robian_sim.sim_core import build_simulation
 from robian_sim.sim_tick import SimTick
@@ -56,23 +56,18 @@ def test_answers_each_robot_tick_with_the_simulators_wrench(torso_wrench):
             c.JOINT_STATES.msg_class, c.JOINT_STATES.name, c.JOINT_STATES.qos.to_rclpy()
         )
 
-        def spin_until(cond, timeout_s: float) -> bool:
-            deadline = time.monotonic() + timeout_s
-            while time.monotonic() < deadline and torso_wrench.returncode is None:
-                rclpy.spin_once(node, timeout_sec=0.05)
-                if cond():
-                    return True
-            return False
+        def alive() -> bool:
+            return torso_wrench.returncode is None
 
         def both_matched() -> bool:
             return pub.get_subscription_count() > 0 and node.count_publishers(c.TORSO_WRENCH.name)
 
-        matched = spin_until(both_matched, 60.0)
+        matched = spin_until(node, both_matched, 60.0, alive)
         assert matched, torso_wrench.log_path.read_text()[-2000:]
         names = list(c.LEG_JOINTS)
         for stamp in STAMPS_NS:
             pub.publish(cv.joint_state_msg(stamp, names, np.zeros(12), np.zeros(12), np.zeros(12)))
-        assert spin_until(lambda: len(got) == len(STAMPS_NS), 30.0), sorted(got)
+        assert spin_until(node, lambda: len(got) == len(STAMPS_NS), 30.0, alive), sorted(got)
         for stamp in STAMPS_NS:
             np.testing.assert_array_equal(got[stamp], expected(stamp), err_msg=f"tick {stamp}")
         # at rest the lower limbs carry the upper part's weight, +m_upper g (contract sign)
