@@ -266,8 +266,10 @@ def test_controller_restarted_in_real_time_resumes(tmp_path, listener):
     sim = [s.message for s in statuses(msgs, "sim_node")]
     rppp = c.RPPP_COMMAND.name
     held = [i for i, m in enumerate(sim) if m.startswith(f"no {rppp} for ")]
-    assert held and "holding its last position" in sim[held[-1]], sim
-    assert f"{rppp} again" in sim[held[-1] + 1 :], sim
+    # the first hold is the kill's; on a loaded machine a later gap in real time may be
+    # held too (and the run can end inside it), which is the same behaviour, not a failure
+    assert held and "holding its last position" in sim[held[0]], sim
+    assert f"{rppp} again" in sim[held[0] + 1 :], sim
 
 
 def test_recorder_killed_leaves_a_bag_that_reindex_recovers(tmp_path, listener):
