@@ -444,15 +444,21 @@ def _hz_until_window(proc: subprocess.Popen, window: int, deadline: float) -> tu
                 return float(m["rate"]), int(m["window"])
 
 
-def _run_hz(jobs: dict) -> None:
-    """Start hz jobs {label: (args, window, true_rate, rel_tol)} and check their rates."""
+def _run_hz(jobs: dict, reports: int = 1) -> None:
+    """Start hz jobs {label: (args, window, true_rate, rel_tol)} and check their rates:
+    one of the first `reports` full-window reports (hz prints one a second) within tol."""
     procs = {label: spawn("topic", "hz", *args) for label, (args, *_) in jobs.items()}
     deadline = time.monotonic() + 60.0
     try:
         for label, (_, window, true_rate, tol) in jobs.items():
-            rate, n = _hz_until_window(procs[label], window, deadline)
-            assert n == window
-            assert abs(rate - true_rate) / true_rate < tol, (label, rate)
+            rates = []
+            while len(rates) < reports:
+                rate, n = _hz_until_window(procs[label], window, deadline)
+                assert n == window
+                rates.append(rate)
+                if abs(rate - true_rate) / true_rate < tol:
+                    break
+            assert abs(rates[-1] - true_rate) / true_rate < tol, (label, rates)
     finally:
         for proc in procs.values():
             stop(proc)
@@ -482,7 +488,10 @@ def test_hz_on_reception_times_within_1_percent(talkers):
     schedule: then a 3 s window keeps a few ms of jitter at its ends well below
     1 %. On a machine loaded far beyond its cores, both processes are
     descheduled for hundreds of ms and the reception rate over 3 s is not the
-    publisher's nominal rate any more, so the check is skipped there."""
+    publisher's nominal rate any more, so the check is skipped there. Below that, one
+    descheduling of 50-150 ms at a window's end still happens on a busy 2-core machine
+    (seen in CI: 52.7 Hz), so one of three successive windows must be within 1 %: a
+    wrong rate computation or a lost message would be off in all of them."""
     load, cores = os.getloadavg()[0], os.cpu_count() or 1
     if load > 1.5 * cores:
         pytest.skip(f"load average {load:.1f} on {cores} cores: reception times measure the load")
@@ -490,7 +499,8 @@ def test_hz_on_reception_times_within_1_percent(talkers):
         {
             "50 Hz": ((T50, "--window", "150"), 150, 50.0, 0.01),
             "500 Hz": ((T500, "--window", "1500"), 1500, 500.0, 0.01),
-        }
+        },
+        reports=3,
     )
 
 
