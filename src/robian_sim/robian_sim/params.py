@@ -127,9 +127,10 @@ SCHEMA: dict[str, dict[str, tuple[float, float]]] = {
 
 #: Sections that may be absent (older parameter files): robot_foot, robian16's robot sole
 #: (width_ratio: sole width / foot length [-]; rigid: 1 all contact points on the foot
-#: plate, 0 a sprung toe as human25's). Absent: robian16 keeps the anthropometric foot.
+#: plate, 0 a sprung toe as human25's; contact_damping: its contact points' damping [N s/m],
+#: instead of contact.damping). Absent: robian16 keeps the anthropometric foot.
 OPTIONAL_SCHEMA: dict[str, dict[str, tuple[float, float]]] = {
-    "robot_foot": {"width_ratio": (0.2, 1.0), "rigid": (0.0, 1.0)},
+    "robot_foot": {"width_ratio": (0.2, 1.0), "rigid": (0.0, 1.0), "contact_damping": (0.0, 1e6)},
 }
 
 

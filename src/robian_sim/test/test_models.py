@@ -393,3 +393,20 @@ def test_robian16_has_the_robot_foot_and_human25_the_anthropometric_one():
     # an older parameter file without the section keeps the anthropometric foot
     old = {k: v for k, v in load_params().items() if k != "robot_foot"}
     assert sole(models.build_model("robian16", params=old))[0] == pytest.approx(w_h)
+
+
+def test_robot_sole_damping_is_robian16s_alone():
+    """robot_foot.contact_damping damps robian16's sole points; human25 keeps contact.damping
+    (its light sprung toe chatters step by step at the sole's damping)."""
+    p = load_params()
+    h, r = models.build_model("human25"), models.build_model("robian16")
+
+    def damping(model):
+        # solref = (-k', -b') with b' = B invweight (1 - d): B back from the mapping
+        g = model.geom("left_contact_00").id
+        w = model.body_invweight0[model.geom_bodyid[g], 0]
+        return -model.geom_solref[g][1] / (w * (1.0 - model.geom_solimp[g][1]))
+
+    assert damping(r) == pytest.approx(p["robot_foot"]["contact_damping"], rel=1e-9)
+    assert damping(h) == pytest.approx(p["contact"]["damping"], rel=1e-9)
+    assert p["robot_foot"]["contact_damping"] != p["contact"]["damping"]

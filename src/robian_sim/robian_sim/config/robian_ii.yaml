@@ -42,7 +42,7 @@ rppp_actuators:
 # to MuJoCo's mass-normalised solref/solimp is robian_sim.models.contact.contact_solref.
 contact:
   stiffness: 50000.0  # [N/m] per contact point (25 kg on 24 points: 0.20 mm static sinkage)
-  damping: 600.0      # [N s/m] per contact point
+  damping: 600.0      # [N s/m] per contact point (robian16's sole: robot_foot below)
   friction: 0.9       # sliding friction coefficient (<= 1; rubber sole on a hard floor)
   impedance: 0.5      # MuJoCo solimp d (constant); 0.9 made the feet bounce (contact_solref)
   impratio: 10.0      # MuJoCo frictional-to-normal impedance ratio (less tangential creep)
@@ -61,6 +61,13 @@ feet:
 robot_foot:
   width_ratio: 0.5  # sole width / foot length [-] (0.08 / 0.16, DESIGN 7.1)
   rigid: 1          # 1: all 4 x 3 contact points on the foot plate; 0: sprung toe row
+  # [N s/m] per contact point of the sole plate (replaces contact.damping for robian16).
+  # 600 left a heel strike on the heel row's 3 points at a damping ratio of about 0.5 for
+  # the robot's mass: the landing foot bounced off and the load chattered between the feet
+  # (ZMP margin share 0.84 instead of 0.93, measured); 1500 is ~1.2 on 3 points (a rubber
+  # pad under a plate). Not for human25: its light sprung toe (mass-normalised damping rate
+  # x timestep = 7 at 1500) made the contact force alternate +/-7 % step by step.
+  contact_damping: 1500.0
 
 # Joint PD gains tau = Kp (q_d - q) + Kv (qd_d - qd), realised by MuJoCo position
 # actuators. Values hold for the body section above; a model of another mass m and

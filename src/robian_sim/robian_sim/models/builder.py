@@ -546,18 +546,22 @@ def _add_floor(spec: mujoco.MjSpec, data: dict) -> None:
     g.rgba = [0.8, 0.8, 0.8, 1.0]
 
 
-def _map_contacts(spec: mujoco.MjSpec, data: dict) -> None:
-    """Set every foot sphere's solref/solimp from its body's inverse weight (one compile)."""
+def _map_contacts(spec: mujoco.MjSpec, data: dict, robot_foot: bool = False) -> None:
+    """Set every foot sphere's solref/solimp from its body's inverse weight (one compile);
+    robot_foot: robian16's sole plate, damped by robot_foot.contact_damping if given."""
     names = contact_geom_names(spec)
     if not names:
         return
     m = _compile(spec)
     c = data["contact"]
+    damping = float(c["damping"])
+    if robot_foot and "robot_foot" in data:
+        damping = float(data["robot_foot"]["contact_damping"])
     for n in names:
         gid = m.geom(n).id
         w = float(m.body_invweight0[m.geom_bodyid[gid], 0])
         solref, solimp = contact_mod.contact_solref(
-            float(c["stiffness"]), float(c["damping"]), w, float(c["impedance"]), m.opt.timestep
+            float(c["stiffness"]), damping, w, float(c["impedance"]), m.opt.timestep
         )
         g = spec.geom(n)
         g.solref = solref
@@ -637,7 +641,7 @@ def build_spec(
         _add_actuators(spec, contract.LEG_JOINTS, m, h, data)
         add_rppp(pelvis, rppp_params(data, body_mass=m), actuators=rppp_actuators(data))
     _add_landmarks(spec, d, lower_only=kind == "robian16", skip_missing=kind == "upper_body")
-    _map_contacts(spec, data)
+    _map_contacts(spec, data, robot_foot=kind == "robian16")
     return spec
 
 
