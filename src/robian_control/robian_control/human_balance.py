@@ -88,7 +88,14 @@ class HumanWalkSetup:
 BALANCED = HumanWalkSetup(
     ankle_dcm=1.5,
     legs={"pelvis_attitude": 0.8},
-    walk={"step_width": 0.14, "toe_off_pitch": math.radians(10.0)},
+    # the swing it was measured with (robian16's default until its late-landing swing, which
+    # here falls at 3.94 s)
+    walk={
+        "step_width": 0.14,
+        "toe_off_pitch": math.radians(10.0),
+        "lift_exponents": (3.0, 5.0),
+        "clearance": 0.05,
+    },
     options={"knee_max": 0.8},
     foot_roll=0.5,
     upper_swing=0.5,

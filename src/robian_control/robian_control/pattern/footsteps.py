@@ -39,7 +39,7 @@ class WalkParams:
     step_length: foot-to-foot distance at landing in the established cycles;
     first_step_length: the launching half step; n_steps: established steps
     (two cycles = 4); step_width: lateral distance of the feet's centres (None:
-    the hip spacing); clearance: swing-foot lift (0.05 m worked in DESIGN 7.1);
+    the hip spacing); clearance: swing-foot lift (DESIGN 7.1 walked with 0.05 m);
     toe_off_pitch: peak heel-up foot pitch around lift-off (the heel rises about the
     forefoot hinge from pre_swing [s] before lift-off, as in the human's terminal
     stance and pre-swing; the human foot reaches about 50-60 deg, Perry & Burnfield
@@ -61,15 +61,20 @@ class WalkParams:
     first_step_length: float = 0.125
     n_steps: int = 4
     # The defaults below are the walkable ones (measured on robian16 with the robot foot,
-    # ZMP control and the leg strategy: the whole schedule stands, stance knee 33 deg);
+    # ZMP control and the leg strategy: the whole schedule stands, stance knee 35 deg);
     # HUMANLIKE keeps more of the human's heel rise and toe-up landing, which fell.
     step_width: float | None = 0.10
-    clearance: float = 0.05
+    # 0.075 m with lift_exponents (3, 3): the foot is 22 mm up 0.1 s before touch-down.
+    # With 0.05 m and (3, 5) it was 5 mm up: the stance leg's sag and the base's tilt put
+    # the heel on the floor 0.1 s early, still moving, and the impact rocked the robot back
+    # onto its trailing foot (ZMP margin share of the cycles 0.80 -> 0.93, measured).
+    # (5, 3) lands as late but drags the toe after lift-off (stance knee 36 deg).
+    clearance: float = 0.075
     toe_off_pitch: float = math.radians(20.0)
     heel_strike_pitch: float = math.radians(5.0)
     pre_swing: float = 0.08
     toe_off_window: float = 0.4
-    lift_exponents: tuple[float, float] = (3.0, 5.0)
+    lift_exponents: tuple[float, float] = (3.0, 3.0)
     zmp_roll: float = 0.015
     first_swing: str = "right"
     swing_forward_share: float = 0.9
@@ -209,12 +214,12 @@ def foot_trajectories(
     heel-off, sliding to the heel by touch-down, so the heel rises about the
     forefoot (pre-swing) and the foot lands heel-low, flat. The pivot moves by
     minimum-jerk (Flash & Hogan, J. Neurosci. 1985) horizontally and by
-    clearance * s^a (1 - s)^b / peak vertically (a, b = lift_exponents; 3, 5 puts the
-    highest point at 3/8 of the swing: the human foot rises early in swing, Winter,
-    Phys. Ther. 72(1):45-53, 1992); the pitch is toe_off_pitch times a
-    bump over [lift - pre_swing, lift + toe_off_window T_ss] minus heel_strike_pitch
-    times a
-    bump over [land - 0.4 T_ss, land]. Everything has zero velocity and
+    clearance * s^a (1 - s)^b / peak vertically (a, b = lift_exponents; the highest
+    point is at a / (a + b) of the swing: 3, 5 puts it at 3/8 as in the human, whose
+    foot rises early in swing, Winter, Phys. Ther. 72(1):45-53, 1992; the default 3, 3
+    at mid-swing, so the foot does not approach the floor early); the pitch is
+    toe_off_pitch times a bump over [lift - pre_swing, lift + toe_off_window T_ss] minus
+    heel_strike_pitch times a bump over [land - 0.4 T_ss, land]. Everything has zero velocity and
     acceleration at heel-off and at touch-down (C2 trajectories).
     """
     heel = geom.foot_center_x - geom.foot_length / 2
