@@ -16,10 +16,8 @@ def test_default_walk_stands_the_whole_schedule_and_stops():
     assert r.max_tilt_deg <= 30.0 and r.min_height_ratio >= 0.8
     assert r.distance_m >= 1.0
     assert r.final_speed_mps < 0.05
-    # issue 9 asks >= 90 % of the cycles; measured 80 % with the 0.12 m forward stroke
-    # (85 % at 0.10 m; the ZMP leaves the stance sole just after lift-off and reaches the
-    # toe just before touch-down): held where it is
-    assert r.zmp_margin_share_cycles >= 0.75
+    # issue 9: >= 90 % of the established cycles (measured 93 %)
+    assert r.zmp_margin_share_cycles >= 0.9
     rp = rppp_params(load_params())
     strokes = {
         "rppp_slide_x": rp.stroke_x,
