@@ -201,6 +201,10 @@ class BalanceController:
         self._loaded: dict[str, bool] = {}
         self._pelvis_prev = np.zeros(3)
         self._com_prev: np.ndarray | None = None
+        #: The plan-frame position (x, y, 0) [m] of the pelvis at the first tick: REP-105's
+        #: odom frame starts at the robot's initial base pose (as the simulator's /odom), the
+        #: plan frame at the planned ankles, so published points subtract it (odom_point).
+        self.odom_origin: np.ndarray | None = None
         self._com_vel = LowPass(legs.com_cutoff_hz if legs else 15.0, dt)
         self._swing_hold: dict[str, tuple[float, np.ndarray]] = {}
         self.kin = kinematics
@@ -244,6 +248,8 @@ class BalanceController:
             )
         else:
             pelvis = np.zeros(3)
+        if self.odom_origin is None:
+            self.odom_origin = np.array([pelvis[0], pelvis[1], 0.0])
         com = pelvis + com_rel
         if self._com_prev is None:
             self._com_prev = com.copy()
@@ -310,6 +316,10 @@ class BalanceController:
         )
 
     # -- leg odometry anchored on the feet's own touch-down positions ---------------------------
+    def odom_point(self, p: np.ndarray) -> np.ndarray:
+        """A plan-frame point p (3,) [m] in the odom frame (origin: the base at the start)."""
+        return np.asarray(p, dtype=float) - self.odom_origin
+
     def _anchored_pelvis(self, t, poses, planned, weights) -> np.ndarray:
         """Pelvis position [m] in the plan frame from feet anchored where they touched down.
 

@@ -151,14 +151,17 @@ class ZmpTick:
         out = self.core.update(
             stamp * 1e-9, js.name, np.asarray(js.position), imu_q, feet, gnames, gq, gqd, gqdd
         )
-        # The walking pattern's frame, located by leg odometry on the planned
-        # footholds (REP-105 odom: continuous, may drift from the true world).
+        # REP-105 odom (continuous, may drift from the true world): the walking pattern's
+        # frame, located by leg odometry on the planned footholds, moved so that the base
+        # starts at its origin, as the simulator's ground-truth /odom does.
         frame = contract.FRAME_ODOM
+        odom = self.core.odom_point
         msgs: list[tuple[str, object]] = []
         if out.zmp is not None:
-            msgs.append((contract.ZMP.name, cv.point_msg(stamp, frame, out.zmp)))
+            msgs.append((contract.ZMP.name, cv.point_msg(stamp, frame, odom(out.zmp))))
         if out.zmp_filtered is not None:
-            msgs.append((contract.ZMP_FILTERED.name, cv.point_msg(stamp, frame, out.zmp_filtered)))
+            zf = odom(out.zmp_filtered)
+            msgs.append((contract.ZMP_FILTERED.name, cv.point_msg(stamp, frame, zf)))
         msgs.append((contract.ZMP_MASS_ACCEL.name, cv.vector3_msg(stamp, frame, out.mass_accel)))
         if self.core.legs is not None:
             off = np.array([out.leg_offsets.get(n, 0.0) for n in contract.LEG_JOINTS])
