@@ -37,6 +37,14 @@ def main(argv: list[str], prog: str = "robian bag report") -> int:
         default=None,
         help=f"comma-separated subset of the figures: {','.join(report.FIGURES)}",
     )
+    p.add_argument(
+        "--compare",
+        nargs="+",
+        type=Path,
+        default=None,
+        metavar="BAG",
+        help="other runs (e.g. the baselines) drawn and tabulated with this one",
+    )
     p.add_argument("--quiet", "-q", action="store_true", help="print only the result line")
     a = p.parse_args(argv)
     only = [s.strip() for s in a.only.split(",") if s.strip()] if a.only else None
@@ -50,7 +58,9 @@ def main(argv: list[str], prog: str = "robian bag report") -> int:
     if not a.quiet:
         print(f"report of {a.bag} -> {out}")
     try:
-        rep = report.build_report(a.bag, out, only=only, log=None if a.quiet else print)
+        rep = report.build_report(
+            a.bag, out, only=only, log=None if a.quiet else print, compare=a.compare
+        )
     except report.ReportError as exc:
         raise CliError(str(exc)) from None
     print(

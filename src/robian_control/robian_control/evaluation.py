@@ -66,10 +66,16 @@ class WalkSummary:
     human_likeness: dict[str, dict[str, float]] = field(default_factory=dict)
     stroke_clamps: int | None = None
     extras: dict[str, float] = field(default_factory=dict)
+    #: time series behind the figures, for plots (not in to_dict): "t" [s] (the /odom
+    #: ticks), "tilt_deg", "height_ratio", "x_m"; "zmp_t" [s] and "zmp_margin_m" (NaN: no
+    #: ZMP or no loaded sole)
+    series: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
 
     def to_dict(self) -> dict:
-        """Plain dict for JSON."""
-        return asdict(self)
+        """Plain dict for JSON (without the series)."""
+        d = asdict(self)
+        d.pop("series", None)
+        return d
 
     def lines(self) -> list[str]:
         """Human-readable summary lines."""
@@ -163,6 +169,7 @@ def summarize(bag: Path, model_kind: str | None = None) -> WalkSummary:
     last = t >= t[-1] - 0.5
     s.final_speed_mps = float(np.linalg.norm(vel[last, :2], axis=1).mean())
     s.stands_at_end = (not s.fell) and s.final_speed_mps < 0.05
+    s.series.update(t=t, tilt_deg=np.degrees(tilt), height_ratio=ratio, x_m=pos[:, 0] - pos[0, 0])
 
     js = msgs.get(contract.JOINT_STATES.name, [])
     if model_kind is None and js:
@@ -360,6 +367,7 @@ def _zmp_and_legs(s: WalkSummary, poses: _SolePoses, js: list) -> None:
             if w[2] > STANCE_LOAD_FRACTION * weight and WALK_S[0] <= t[k] <= WALK_S[1]:
                 knee_max = max(knee_max, float(js[k].position[knee[side]]))
         margin[k] = sole_margin(feet, weight, outline, lp)
+    s.series.update(zmp_t=t, zmp_margin_m=margin)
     s.zmp_margin_share_cycles = margin_share(t, margin, CYCLES_S)
     s.zmp_margin_share_walk = margin_share(t, margin, WALK_S)
     if np.isfinite(knee_max):

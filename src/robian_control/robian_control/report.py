@@ -1266,6 +1266,59 @@ def fig_base(data: BagData, out: Path) -> dict:
     return {"max_tilt_deg": _r(float(tilt.max()), 3), "distance_m": _r(pos[-1, 0] - pos[0, 0])}
 
 
+#: Caption of the comparison figure (`robian bag report BAG --compare OTHER...`).
+COMPARISON_CAPTION = (
+    "The run against other runs (issue 9's baselines: `--pattern human --no-zmp`, the paper's "
+    "open loop; `--no-zmp`; `--no-ankle`, the moving masses alone), from each bag's ground "
+    "truth: pelvis tilt and height against the fall limits, forward distance, and the "
+    "filtered ZMP's margin to the loaded soles' outline (the walk summary's, 10 mm line). "
+    "The table above gives each run's summary figures."
+)
+
+
+def run_label(bag: Path) -> str:
+    """A run's name in comparisons: its bag directory (or .mcap file stem)."""
+    bag = Path(bag)
+    return bag.stem if bag.is_file() else bag.name
+
+
+def fig_comparison(runs: dict[str, Any], out: Path) -> dict:
+    """Runs side by side: {label: evaluation.WalkSummary} -> comparison.png; numbers per run.
+
+    Each summary's series (tilt, height ratio, distance, ZMP margin) is drawn over time.
+    """
+    plt = _plt()
+    fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    t_end = max(float(w.series["t"][-1]) for w in runs.values())
+    for ax in axes:
+        shade_stages(ax, 0.0, t_end, label=ax is axes[0])
+        ax.grid(alpha=0.3)
+    for k, (label, w) in enumerate(runs.items()):
+        sr = w.series
+        fell = f", fell at {w.fell_at_s:.2f} s" if w.fell_at_s is not None else ", no fall"
+        style = {"color": f"C{k}", "lw": 1.2}
+        axes[0].plot(sr["t"], sr["tilt_deg"], label=label + fell, **style)
+        axes[1].plot(sr["t"], sr["height_ratio"], **style)
+        axes[2].plot(sr["t"], sr["x_m"], **style)
+        if "zmp_t" in sr:
+            axes[3].plot(sr["zmp_t"], 1e3 * sr["zmp_margin_m"], **style)
+    axes[0].axhline(30.0, color="k", ls="--", lw=0.8)
+    axes[0].set_ylim(0.0, 45.0)
+    axes[0].set_ylabel("pelvis tilt [deg]\n(fall limit 30)")
+    axes[0].legend(fontsize=8, loc="upper left")
+    axes[1].axhline(0.8, color="k", ls="--", lw=0.8)
+    axes[1].set_ylim(0.6, 1.1)
+    axes[1].set_ylabel("pelvis height /\nstart (limit 0.8)")
+    axes[2].set_ylabel("forward [m]")
+    axes[3].axhline(1e3 * ZMP_MARGIN_M, color="k", ls=":", lw=0.8)
+    axes[3].set_ylim(-60.0, 80.0)
+    axes[3].set_ylabel("filtered ZMP margin\nto the soles [mm]")
+    axes[3].set_xlabel("t [s]")
+    fig.suptitle("Runs compared (ground truth)")
+    _save(fig, out / "comparison.png")
+    return {label: w.to_dict() for label, w in runs.items()}
+
+
 #: Figure name -> drawing function, in index order (FIGURES has the captions).
 FIGURE_FUNCS: dict[str, Callable[[BagData, Path], dict]] = {
     "wrench_embedded": fig_wrench_embedded,
@@ -1320,14 +1373,20 @@ def _jsonable(x: Any) -> Any:
 
 
 def build_report(
-    bag: str | Path, out: str | Path, only: list[str] | None = None, log=print
+    bag: str | Path,
+    out: str | Path,
+    only: list[str] | None = None,
+    log=print,
+    compare: list[Path] | None = None,
 ) -> Report:
     """Write every figure the bag's topics allow, summary.json and index.html into out.
 
     bag: rosbag2 directory or .mcap file; out: output directory (created); only: a
-    subset of FIGURES to draw (default all); log: progress printer (None: quiet).
-    Raises ReportError if the bag cannot be read at all; a figure that cannot be drawn
-    is skipped with its reason in the summary and the index.
+    subset of FIGURES to draw (default all); log: progress printer (None: quiet);
+    compare: other runs' bags, drawn with this one in comparison.png and tabulated.
+    Raises ReportError if the bag cannot be read at all, or a compared bag has no walk
+    summary; a figure that cannot be drawn is skipped with its reason in the summary and
+    the index.
     """
     names = list(FIGURES) if only is None else list(only)
     unknown = [n for n in names if n not in FIGURES]
@@ -1356,20 +1415,40 @@ def build_report(
         "model": data.model_kind(),
         "topics": {t: len(m) for t, m in sorted(data.msgs.items())},
     }
-    try:
-        from robian_control.evaluation import summarize
+    from robian_control.evaluation import summarize
 
-        summary["walk"] = summarize(Path(bag)).to_dict()
+    walk = None
+    try:
+        walk = summarize(Path(bag))
+        summary["walk"] = walk.to_dict()
     except Exception as exc:  # noqa: BLE001 - a bag without /odom has no walk summary
         summary["walk"] = None
         skipped["walk_summary"] = f"{type(exc).__name__}: {exc}"
+    if compare:
+        if walk is None:
+            raise ReportError(f"{bag}: no walk summary to compare ({skipped['walk_summary']})")
+        runs = {run_label(Path(bag)): walk}
+        for other in compare:
+            label = run_label(other)
+            if label in runs:
+                raise ReportError(f"two compared runs are both named {label!r}: rename one")
+            try:
+                runs[label] = summarize(Path(other))
+            except Exception as exc:  # noqa: BLE001 - say which bag, then stop
+                raise ReportError(f"{other}: cannot compare: {exc}") from None
+        summary["comparison"] = fig_comparison(runs, out)
+        figures["comparison"] = out / "comparison.png"
+        numbers["comparison"] = {"runs": list(runs)}
+        log("  comparison.png")
     summary["coupling"] = {
         variant: numbers[name]["coupling"]
         for variant, name in (("embedded", "wrench_embedded"), ("inwalk", "wrench_inwalk"))
         if name in numbers
     }
+    captions = {**FIGURES, "comparison": COMPARISON_CAPTION}
     summary["figures"] = {
-        n: {"file": figures[n].name, "caption": FIGURES[n], "numbers": numbers[n]} for n in figures
+        n: {"file": figures[n].name, "caption": captions[n], "numbers": numbers[n]}
+        for n in figures
     }
     summary["skipped"] = skipped
     summary = _jsonable(summary)
@@ -1422,6 +1501,38 @@ def _headline(summary: dict) -> list[tuple[str, str]]:
     return rows
 
 
+#: Rows of the comparison table: (label, walk summary key, format of the value).
+_COMPARED = (
+    ("fell at [s]", "fell_at_s", "{:.2f}"),
+    ("distance [m]", "distance_m", "{:.3f}"),
+    ("max tilt [deg]", "max_tilt_deg", "{:.1f}"),
+    ("min height [%]", "min_height_ratio", "{:.0%}"),
+    ("end speed [m/s]", "final_speed_mps", "{:.3f}"),
+    ("max slip [mm]", "max_slip_mm", "{:.1f}"),
+    ("tracking RMS [deg]", "leg_tracking_rms_deg", "{:.2f}"),
+    ("ZMP >= 10 mm inside, cycles", "zmp_margin_share_cycles", "{:.0%}"),
+    ("ZMP >= 10 mm inside, walk", "zmp_margin_share_walk", "{:.0%}"),
+    ("stance knee [deg]", "stance_knee_max_deg", "{:.1f}"),
+    ("stroke clamps [ticks]", "stroke_clamps", "{}"),
+)
+
+
+def _comparison_table(runs: dict[str, dict]) -> str:
+    """HTML table: one column per run, the summary figures of _COMPARED as rows."""
+    e = html.escape
+    head = "".join(f"<th>{e(label)}</th>" for label in runs)
+    rows = [f"<table><tr><th></th>{head}</tr>"]
+    for name, key, fmt in _COMPARED:
+        cells = []
+        for w in runs.values():
+            v = w.get(key)
+            cells.append("no" if v is None and key == "fell_at_s" else "-" if v is None else
+                         fmt.format(v))  # fmt: skip
+        rows.append(f"<tr><th>{e(name)}</th>" + "".join(f"<td>{e(c)}</td>" for c in cells))
+    rows.append("</table>")
+    return "\n".join(rows)
+
+
 def render_index(summary: dict) -> str:
     """index.html: the headline numbers, every figure with its caption, the skipped list."""
     e = html.escape
@@ -1442,6 +1553,9 @@ def render_index(summary: dict) -> str:
         parts.append("<table>")
         parts += [f"<tr><th>{e(k)}</th><td>{e(v)}</td></tr>" for k, v in rows]
         parts.append("</table>")
+    runs = summary.get("comparison")
+    if runs:
+        parts += ["<h2>Runs compared</h2>", _comparison_table(runs)]
     for name, fig in summary.get("figures", {}).items():
         parts.append(
             f'<figure id="{e(name)}"><h2>{e(name)}</h2>'

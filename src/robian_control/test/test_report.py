@@ -231,3 +231,24 @@ def test_geometry_helpers():
     assert report.stance_spans(load, 1.0) == [(1, 6), (10, 16)]
     assert report.symmetry_index(1.1, 0.9) == pytest.approx(20.0)
     assert report.symmetry_index(0.0, 0.0) is None
+
+
+def test_compare_draws_and_tabulates_the_baselines(robian_bag, partial_bag, tmp_path):
+    """--compare: the run and a baseline (here the same 1 s walk without ZMP control,
+    composed) in comparison.png, summary.json's comparison and index.html's table."""
+    from robian_control.composed import run_composed
+
+    base = tmp_path / "no-zmp"
+    assert run_composed(base, zmp_enabled=False, duration=DURATION_S).status == 0
+    rep = report.build_report(robian_bag, tmp_path / "rep", log=None, compare=[base])
+    assert _png_ok(rep.figures["comparison"])
+    runs = rep.summary["comparison"]
+    assert list(runs) == ["robian16", "no-zmp"]
+    assert runs["robian16"] == rep.summary["walk"]
+    # ZMP control moves the masses: the runs differ, each as its own summary says
+    assert runs["no-zmp"]["rppp_range_m"] != runs["robian16"]["rppp_range_m"]
+    page = rep.index_path.read_text()
+    assert "<h2>Runs compared</h2>" in page and "<th>no-zmp</th>" in page
+    assert 'src="comparison.png"' in page
+    with pytest.raises(report.ReportError, match=r"p\.mcap: cannot compare"):
+        report.build_report(robian_bag, tmp_path / "bad", log=None, compare=[partial_bag])
