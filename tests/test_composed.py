@@ -12,7 +12,10 @@ with its receive counts; gse_node's extra report when it sees run_state), the MC
 publish times (DDS source timestamps: wall clock), the order *between* topics within
 one tick (DDS delivers the topics of a tick in any order; the recorder writes them
 as they come) and metadata.yaml's offered QoS (DDS discovery reports history
-"unknown", depth 0 and infinite durations; the composed bag stores the contract's).
+"unknown", depth 0 and infinite durations; the composed bag stores the contract's), and
+the log times of the headerless /robian/run_state (std_msgs/String: the recorder logs it at
+its sim-time clock on reception, and over DDS "running" may arrive after tick 1's /clock
+on a loaded machine; CI saw 2 ms): its bytes, order and sequence are compared.
 """
 
 from __future__ import annotations
@@ -32,6 +35,8 @@ REPO = Path(__file__).resolve().parents[1]
 ROBIAN = REPO / ".venv" / "bin" / "robian"
 DURATION = 0.2
 EXCLUDED = {contract.DIAGNOSTICS.name}
+#: Headerless topics logged at reception: compared without their log times.
+RECEPTION_LOGGED = {contract.RUN_STATE.name}
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
@@ -92,15 +97,18 @@ def test_composed_bag_equals_the_dds_graphs_bag(bags):
     assert len(a[contract.JOINT_STATES.name]) == ticks
     for t in sorted(topics):
         assert ta[t] == tb[t], f"{t}: type {ta[t]} (DDS) vs {tb[t]} (composed)"
-        first = next((i for i, (x, y) in enumerate(zip(a[t], b[t], strict=False)) if x != y), None)
-        assert a[t] == b[t], (
-            f"{t}: {len(a[t])} (DDS) vs {len(b[t])} (composed) messages, first difference "
+        ma, mb = a[t], b[t]
+        if t in RECEPTION_LOGGED:
+            ma, mb = [m[1:] for m in ma], [m[1:] for m in mb]
+        first = next((i for i, (x, y) in enumerate(zip(ma, mb, strict=False)) if x != y), None)
+        assert ma == mb, (
+            f"{t}: {len(ma)} (DDS) vs {len(mb)} (composed) messages, first difference "
             f"at index {first}: log time, bytes or sequence"
         )
     # every tick of the bag holds the same messages (DDS leaves their order open)
     by_tick_a, by_tick_b = defaultdict(set), defaultdict(set)
     for src, dst in ((a, by_tick_a), (b, by_tick_b)):
-        for t in topics:
+        for t in topics - RECEPTION_LOGGED:
             for log_time, data, _ in src[t]:
                 dst[log_time].add((t, data))
     assert by_tick_a == by_tick_b
@@ -134,4 +142,7 @@ def test_composed_human_walk_equals_the_dds_graphs(tmp_path):
     assert topics == set(b) - EXCLUDED
     assert {contract.UPPER_COMMAND.name, contract.TORSO_WRENCH_IN_WALK.name} <= topics
     for t in sorted(topics):
-        assert a[t] == b[t], f"{t}: {len(a[t])} (DDS) vs {len(b[t])} (composed) messages differ"
+        ma, mb = a[t], b[t]
+        if t in RECEPTION_LOGGED:
+            ma, mb = [m[1:] for m in ma], [m[1:] for m in mb]
+        assert ma == mb, f"{t}: {len(ma)} (DDS) vs {len(mb)} (composed) messages differ"

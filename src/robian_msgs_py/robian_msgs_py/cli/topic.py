@@ -83,6 +83,19 @@ def _info_args(p) -> None:
     )
 
 
+#: rmw's node name of an endpoint whose participant has not been discovered yet.
+UNKNOWN_NODE_NAME = "_NODE_NAME_UNKNOWN_"
+
+
+def _unnamed_endpoints(node, topic: str) -> bool:
+    """Whether an endpoint of topic is still without its node's name."""
+    infos = [
+        *node.get_publishers_info_by_topic(topic),
+        *node.get_subscriptions_info_by_topic(topic),
+    ]
+    return any(i.node_name == UNKNOWN_NODE_NAME for i in infos)
+
+
 def _info(args) -> int:
     with graph.cli_node("topic") as node:
         topic = graph.expand_topic(node, args.topic_name)
@@ -94,6 +107,11 @@ def _info(args) -> int:
                 raise CliError(f"Unknown topic '{topic}'")
             graph.pause()
         graph.wait_for_discovery(node, args.spin_time)
+        if args.verbose:
+            # DDS announces an endpoint before its participant's node name; on a loaded
+            # machine the gap shows as _NODE_NAME_UNKNOWN_ (seen in CI): wait it out
+            while _unnamed_endpoints(node, topic) and time.monotonic() < deadline:
+                graph.pause()
         types = graph.topic_types(node, topic)
         end = "\n\n" if args.verbose else "\n"
         print(f"Type: {types[0] if len(types) == 1 else ', '.join(types)}", end=end)
