@@ -1,0 +1,66 @@
+"""Compare two bags message by message: per topic, the raw CDR bytes, log time and sequence.
+
+    .venv/bin/python bench/compare_bags.py REF_BAG NEW_BAG
+
+/diagnostics is excluded (wall-clock rates and costs), and /robian/run_state is compared by
+payload only (its log time is wall clock before the first /clock). Exit 0 when identical,
+1 with the first differences otherwise. For speed work: every optimisation must leave the
+walk's bag unchanged.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+from mcap.reader import make_reader
+
+EXCLUDED = {"/diagnostics"}
+PAYLOAD_ONLY = {"/robian/run_state"}
+
+
+def messages(bag: Path) -> dict[str, list[tuple[int, bytes, int]]]:
+    """Per topic, in the order written: (log time, CDR bytes, sequence)."""
+    out: dict[str, list[tuple[int, bytes, int]]] = defaultdict(list)
+    (mcap_file,) = Path(bag).glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        for _s, channel, m in make_reader(f).iter_messages(log_time_order=False):
+            if channel.topic in EXCLUDED:
+                continue
+            t = 0 if channel.topic in PAYLOAD_ONLY else m.log_time
+            out[channel.topic].append((t, bytes(m.data), m.sequence))
+    return out
+
+
+def compare(a: Path, b: Path) -> list[str]:
+    """Differences between bags a and b (empty: identical)."""
+    ma, mb = messages(a), messages(b)
+    problems = []
+    if set(ma) != set(mb):
+        problems.append(f"topics differ: {sorted(set(ma) ^ set(mb))}")
+    for topic in sorted(set(ma) & set(mb)):
+        xa, xb = ma[topic], mb[topic]
+        if len(xa) != len(xb):
+            problems.append(f"{topic}: {len(xa)} vs {len(xb)} messages")
+        for i, (u, v) in enumerate(zip(xa, xb)):
+            if u != v:
+                what = [n for n, p, q in zip(("log time", "bytes", "seq"), u, v) if p != q]
+                problems.append(f"{topic}: message {i} differs in {', '.join(what)}")
+                break
+    return problems
+
+
+def main() -> int:
+    a, b = sys.argv[1:3]
+    problems = compare(Path(a), Path(b))
+    n = sum(len(v) for v in messages(Path(a)).values())
+    if problems:
+        print("DIFFERENT:\n  " + "\n  ".join(problems))
+        return 1
+    print(f"identical ({n} messages, /diagnostics excluded)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
