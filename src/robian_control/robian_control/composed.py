@@ -30,7 +30,7 @@ from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py.bag.qos import qos_dict_from_spec
 from robian_msgs_py.bag.writer import BagWriter
-from robian_msgs_py.record_core import WireCdr, log_time_ns, write_message
+from robian_msgs_py.record_core import DirectCdr, WireCdr, log_time_ns, write_message
 from robian_msgs_py.recorder import cdr_stamp_ns, has_leading_stamp
 
 if TYPE_CHECKING:
@@ -49,7 +49,8 @@ class BagRecorder:
 
     out: the bag directory (created; must not exist or be empty). Each message is
     serialised to the bytes a DDS publisher sends (rclpy's CDR made canonical by
-    robian_msgs_py.record_core.WireCdr) and written with the log time
+    robian_msgs_py.record_core.WireCdr; for the per-tick types packed directly by
+    robian_msgs_py.record_core.DirectCdr, checked against it) and written with the log time
     of robian_msgs_py.record_core.log_time_ns in sim time; the offered QoS stored per
     topic is the contract's (no DDS graph to ask).
     """
@@ -59,6 +60,9 @@ class BagRecorder:
 
         self._serialize = serialize_message
         self._wire = WireCdr()
+        self._cdr = DirectCdr(
+            lambda topic, type_name, msg: self._wire.wire(topic, type_name, self._serialize(msg))
+        )
         self._types: dict[str, str] = {}
         self.writer = BagWriter(out, compression=compression)
         self.clock_ns: int | None = None
@@ -74,7 +78,7 @@ class BagRecorder:
             self._types[topic] = spec.type
             self._stamped[topic] = has_leading_stamp(spec.type)
             self.writer.add_topic(topic, spec.type, [qos_dict_from_spec(spec.qos)])
-        data = self._wire.wire(topic, self._types[topic], self._serialize(msg))
+        data = self._cdr.encode(topic, self._types[topic], msg)
         if topic == contract.CLOCK.name:
             self.clock_ns = cdr_stamp_ns(data)
         stamp = cdr_stamp_ns(data) if self._stamped[topic] else None

@@ -10,6 +10,8 @@ them, so that both give the same bag bit for bit.
 
 from __future__ import annotations
 
+import struct
+
 from robian_msgs_py.bag.writer import BagWriter
 
 #: Stamps within this of the wall clock are wall time [ns]; sim time starts near 0.
@@ -119,3 +121,211 @@ class WireCdr:
             return canon
         n, mask, total = cached
         return (int.from_bytes(raw[:n], "little") & mask).to_bytes(total, "little")
+
+
+# ---------------------------------------------------------------------------------------------
+# Direct CDR encoding of the per-tick message types (the composed graph's recorder)
+# ---------------------------------------------------------------------------------------------
+# A layout token: "i" int32, "I" uint32, ("s", n) n raw bytes (a string's characters and its
+# NUL), ("d", n) n doubles. Alignment (XCDR1, as Fast DDS writes it): each primitive on a
+# multiple of its size from the start of the payload (after the 4-byte encapsulation header).
+
+
+def _struct_format(tokens: tuple) -> tuple[str, int]:
+    """struct format (little endian, explicit zero padding) and payload length of a layout."""
+    fmt, off = ["<"], 0
+    for tok in tokens:
+        kind, n = (tok, 1) if isinstance(tok, str) else tok
+        size = {"i": 4, "I": 4, "s": 1, "d": 8}[kind]
+        pad = -off % size
+        if pad:
+            fmt.append(f"{pad}x")
+        off += pad
+        fmt.append(f"{n}s" if kind == "s" else f"{n}{kind}")
+        off += n * size
+    return "".join(fmt), off
+
+
+_STRINGS: dict[str, tuple[tuple, tuple]] = {}
+_STRING_LISTS: dict[tuple[str, ...], tuple[tuple, tuple]] = {}
+
+
+def _string(text: str, tokens: list, values: list) -> None:
+    """A string: its length with the NUL, its bytes, the NUL (frame ids: cached)."""
+    enc = _STRINGS.get(text)
+    if enc is None:
+        raw = text.encode() + b"\0"
+        enc = (("I", ("s", len(raw))), (len(raw), raw))
+        if len(_STRINGS) < 4096:  # bounded: a stream of distinct strings is not kept
+            _STRINGS[text] = enc
+    tokens += enc[0]
+    values += enc[1]
+
+
+def _header(h, tokens: list, values: list) -> None:
+    st = h.stamp
+    tokens += ("i", "I")
+    values += (st.sec, st.nanosec)
+    _string(h.frame_id, tokens, values)
+
+
+def _doubles(seq, tokens: list, values: list) -> None:
+    """A sequence<double>: its count, then its values."""
+    n = len(seq)
+    tokens += ("I", ("d", n)) if n else ("I",)
+    values.append(n)
+    values += seq
+
+
+def _strings(seq, tokens: list, values: list) -> None:
+    """A sequence<string> (joint names: the same list every tick, encoded once)."""
+    key = tuple(seq)
+    enc = _STRING_LISTS.get(key)
+    if enc is None:
+        t, v = ["I"], [len(key)]
+        for s in key:
+            _string(s, t, v)
+        enc = (tuple(t), tuple(v))
+        if len(_STRING_LISTS) < 256:
+            _STRING_LISTS[key] = enc
+    tokens += enc[0]
+    values += enc[1]
+
+
+def _xyz(v, tokens: list, values: list) -> None:
+    tokens.append(("d", 3))
+    values += (v.x, v.y, v.z)
+
+
+def _quat(q, tokens: list, values: list) -> None:
+    tokens.append(("d", 4))
+    values += (q.x, q.y, q.z, q.w)
+
+
+def _fixed(arr, n: int, tokens: list, values: list) -> None:
+    tokens.append(("d", n))
+    values += arr.tolist() if hasattr(arr, "tolist") else list(arr)
+
+
+def _enc_clock(m, t, v):
+    c = m.clock
+    t += ("i", "I")
+    v += (c.sec, c.nanosec)
+
+
+def _enc_joint_state(m, t, v):
+    _header(m.header, t, v)
+    _strings(m.name, t, v)
+    _doubles(m.position, t, v)
+    _doubles(m.velocity, t, v)
+    _doubles(m.effort, t, v)
+
+
+def _enc_imu(m, t, v):
+    _header(m.header, t, v)
+    _quat(m.orientation, t, v)
+    _fixed(m.orientation_covariance, 9, t, v)
+    _xyz(m.angular_velocity, t, v)
+    _fixed(m.angular_velocity_covariance, 9, t, v)
+    _xyz(m.linear_acceleration, t, v)
+    _fixed(m.linear_acceleration_covariance, 9, t, v)
+
+
+def _enc_wrench(m, t, v):
+    _header(m.header, t, v)
+    _xyz(m.wrench.force, t, v)
+    _xyz(m.wrench.torque, t, v)
+
+
+def _enc_point(m, t, v):
+    _header(m.header, t, v)
+    _xyz(m.point, t, v)
+
+
+def _enc_vector3(m, t, v):
+    _header(m.header, t, v)
+    _xyz(m.vector, t, v)
+
+
+def _enc_odometry(m, t, v):
+    _header(m.header, t, v)
+    _string(m.child_frame_id, t, v)
+    _xyz(m.pose.pose.position, t, v)
+    _quat(m.pose.pose.orientation, t, v)
+    _fixed(m.pose.covariance, 36, t, v)
+    _xyz(m.twist.twist.linear, t, v)
+    _xyz(m.twist.twist.angular, t, v)
+    _fixed(m.twist.covariance, 36, t, v)
+
+
+def _enc_joint_trajectory(m, t, v):
+    _header(m.header, t, v)
+    _strings(m.joint_names, t, v)
+    t.append("I")
+    v.append(len(m.points))
+    for p in m.points:
+        _doubles(p.positions, t, v)
+        _doubles(p.velocities, t, v)
+        _doubles(p.accelerations, t, v)
+        _doubles(p.effort, t, v)
+        d = p.time_from_start
+        t += ("i", "I")
+        v += (d.sec, d.nanosec)
+
+
+_ENCODERS = {
+    "rosgraph_msgs/msg/Clock": _enc_clock,
+    "sensor_msgs/msg/JointState": _enc_joint_state,
+    "sensor_msgs/msg/Imu": _enc_imu,
+    "geometry_msgs/msg/WrenchStamped": _enc_wrench,
+    "geometry_msgs/msg/PointStamped": _enc_point,
+    "geometry_msgs/msg/Vector3Stamped": _enc_vector3,
+    "nav_msgs/msg/Odometry": _enc_odometry,
+    "trajectory_msgs/msg/JointTrajectory": _enc_joint_trajectory,
+}
+
+
+class DirectCdr:
+    """The wire CDR bytes (as WireCdr gives them) of a message object, packed by struct.
+
+    For the types of _ENCODERS (those a tick publishes), the fields are packed straight
+    from the rclpy message into little-endian XCDR1 with zeroed padding and the payload
+    padded to a multiple of 4 bytes, which is what rclpy's serialize_message + WireCdr.wire
+    give, at a quarter of their cost (no conversion to the C message, no re-masking).
+    Checked, not assumed: the first `verify` messages of each topic are also encoded the
+    other way (`reference(topic, type, msg)` -> bytes) and compared; on any difference
+    the topic falls back to the reference for good (`fallbacks` names it).
+    """
+
+    #: CDR_LE encapsulation, options 0 (what rclpy / Fast DDS put first)
+    HEADER = b"\x00\x01\x00\x00"
+
+    def __init__(self, reference, verify: int = 3) -> None:
+        self._reference = reference
+        self._verify = int(verify)
+        self._checked: dict[str, int] = {}
+        self._formats: dict[tuple, tuple[str, int]] = {}
+        self.fallbacks: set[str] = set()
+
+    def encode(self, topic: str, type_name: str, msg) -> bytes:
+        """The wire bytes of msg (a `type_name` message on topic)."""
+        enc = _ENCODERS.get(type_name)
+        if enc is None or topic in self.fallbacks:
+            return self._reference(topic, type_name, msg)
+        tokens: list = []
+        values: list = []
+        enc(msg, tokens, values)
+        key = tuple(tokens)
+        f = self._formats.get(key)
+        if f is None:
+            fmt, size = _struct_format(key)
+            f = self._formats[key] = (fmt + f"{-(4 + size) % 4}x", size)
+        data = self.HEADER + struct.pack(f[0], *values)
+        n = self._checked.get(topic, 0)
+        if n < self._verify:
+            self._checked[topic] = n + 1
+            ref = self._reference(topic, type_name, msg)
+            if ref != data:
+                self.fallbacks.add(topic)
+                return ref
+        return data
