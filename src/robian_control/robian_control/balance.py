@@ -15,6 +15,8 @@ rotated by q1 into the slider axes and limited by the strokes.
 
 from __future__ import annotations
 
+import bisect
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -37,6 +39,50 @@ LOAD_THRESHOLD_N = 30.0
 
 #: Leg joint suffixes, pelvis to foot (contract.LEG_JOINTS order within a side).
 LEG_SUFFIXES = tuple(n[len("left_") :] for n in contract.LEG_JOINTS[:6])
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    """float(np.clip(x, lo, hi)) for a scalar, without numpy's per-call cost (the same
+    selection: min(max(x, lo), hi), NaN passes)."""
+    return min(max(x, lo), hi)
+
+
+class _GridInterp:
+    """np.interp(t, grid, column) of many columns on one grid at once, to the bit.
+
+    t grid (N,) increasing [s], columns (N, K). `at(t)` gives the K values numpy's
+    interp gives column by column (numpy/_core/src/multiarray/compiled_base.c: the end
+    values outside the grid and at its last point, the grid value at a grid point, else
+    slope * (t - t_j) + y_j with slope = (y_j+1 - y_j) / (t_j+1 - t_j)), in one pass of
+    array operations instead of K calls of about 1.5 us each.
+    """
+
+    def __init__(self, grid: np.ndarray, columns: np.ndarray):
+        self.grid = np.asarray(grid, dtype=float)
+        self._xs = self.grid.tolist()
+        self.y = np.ascontiguousarray(columns, dtype=float)
+        self._last: tuple[float, np.ndarray] | None = None
+
+    def at(self, t: float) -> np.ndarray:
+        """The K interpolated values at t [s] (a fresh array)."""
+        last = self._last
+        if last is not None and last[0] == t:
+            return last[1].copy()
+        if t != t:  # NaN in, NaN out (as numpy)
+            return np.full(self.y.shape[1], np.nan)
+        xs, y = self._xs, self.y
+        j = bisect.bisect_right(xs, t) - 1
+        if j < 0:
+            row = y[0].copy()
+        elif j >= len(xs) - 1 or xs[j] == t:
+            row = y[min(j, len(xs) - 1)].copy()
+        else:
+            x0, x1 = xs[j], xs[j + 1]
+            row = (y[j + 1] - y[j]) / (x1 - x0) * (t - x0) + y[j]
+            if np.isnan(row).any():  # numpy's retry from the other end: per column
+                row = np.array([np.interp(t, self.grid, y[:, k]) for k in range(y.shape[1])])
+        self._last = (t, row)
+        return row.copy()
 
 
 @dataclass
@@ -124,6 +170,7 @@ class FootKinematics:
         self.model = model
         self.data = mujoco.MjData(model)
         pelvis = model.body("pelvis").id
+        self._pelvis = pelvis
         self._free = model.jnt_qposadr[model.body_jntadr[pelvis]]
         self._sites = {s: model.site(f"{s}_foot_sole").id for s in contract.SIDES}
         self._qadr_cache: dict[tuple[str, ...], np.ndarray] = {}
@@ -157,7 +204,7 @@ class FootKinematics:
     def com_offset(self) -> np.ndarray:
         """Whole-body CoM relative to the pelvis [m], world axes, of the last sole_poses call."""
         mujoco.mj_comPos(self.model, self.data)
-        return self.data.subtree_com[self.model.body("pelvis").id].copy()
+        return self.data.subtree_com[self._pelvis].copy()
 
 
 class BalanceController:
@@ -256,7 +303,10 @@ class BalanceController:
             else {}
         )
         feet = {s: FootWrench(pelvis + poses[s][0], poses[s][1], foot_wrenches[s]) for s in poses}
-        zmp, _ = zmp_from_feet(feet, z=float(np.mean([f.position[2] for f in feet.values()])))
+        heights = [float(f.position[2]) for f in feet.values()]
+        # np.mean of two values is (a + b) / 2 (numpy's add.reduce, then the division)
+        z = (heights[0] + heights[1]) / 2 if len(heights) == 2 else float(np.mean(heights))
+        zmp, _ = zmp_from_feet(feet, z=z)
         zmp_f = self.lowpass(zmp) if zmp is not None else self.lowpass.y
         ref = np.asarray(self.pattern.zmp_ref(t), dtype=float)[:2] + self._shift
         names = tuple(gse_names)
@@ -288,7 +338,7 @@ class BalanceController:
                 )
                 clamped = True
             elif abs(rq[i]) > stroke:
-                rq[i] = float(np.clip(rq[i], -stroke, stroke))
+                rq[i] = _clip(float(rq[i]), -stroke, stroke)
                 rqd[i] = 0.0
                 rqdd[i] = 0.0
                 clamped = True
@@ -346,7 +396,7 @@ class BalanceController:
         ref = self.pattern.com(t)
         h = 1e-3
         ref_v = (self.pattern.com(t + h) - self.pattern.com(t - h)) / (2 * h)
-        omega = float(np.sqrt(9.81 / max(float(ref[2]), 0.1)))
+        omega = math.sqrt(9.81 / max(float(ref[2]), 0.1))  # sqrt: correctly rounded in both
         xi = com[:2] + com_vel[:2] / omega
         xi_ref = ref[:2] + ref_v[:2] / omega
         return xi - xi_ref - self._shift
@@ -378,33 +428,29 @@ class BalanceController:
         # towards the DCM error (the DCM law p = xi + k (xi - xi_ref) in its ankle form);
         # the position servo gives the torque as kp * offset. Never from the ZMP error.
         if g.ankle_dcm > 0 and total > LOAD_THRESHOLD_N:
-            e = np.clip(dcm_err, -g.dcm_clip, g.dcm_clip)
+            ex = _clip(float(dcm_err[0]), -g.dcm_clip, g.dcm_clip)
+            ey = _clip(float(dcm_err[1]), -g.dcm_clip, g.dcm_clip)
+            k = g.ankle_dcm * g.mass * 9.81
             for s in contract.SIDES:
                 share = weights[s] / total
                 if share <= 0 or (swing is not None and swing[0] == s):
                     continue
-                tau = g.ankle_dcm * g.mass * 9.81 * e * share
-                out[f"{s}_ankle_pitch"] = float(
-                    np.clip(tau[0] / g.servo_kp, -g.ankle_max, g.ankle_max)
-                )
-                out[f"{s}_ankle_roll"] = float(
-                    np.clip(-tau[1] / g.servo_kp, -g.ankle_max, g.ankle_max)
-                )
+                tau_x, tau_y = k * ex * share, k * ey * share  # the vector law's order
+                out[f"{s}_ankle_pitch"] = _clip(tau_x / g.servo_kp, -g.ankle_max, g.ankle_max)
+                out[f"{s}_ankle_roll"] = _clip(-tau_y / g.servo_kp, -g.ankle_max, g.ankle_max)
         # Pelvis attitude through the stance hips: pelvis pitch = thigh pitch - hip pitch in the
         # sagittal plane (roll likewise), so an offset k * tilt on the loaded hips turns it back.
         if g.pelvis_attitude > 0 and total > LOAD_THRESHOLD_N:
             w_, x_, y_, z_ = (float(v) for v in quat)
             roll = float(np.arctan2(2 * (w_ * x_ + y_ * z_), 1 - 2 * (x_ * x_ + y_ * y_)))
-            pitch = float(np.arcsin(np.clip(2 * (w_ * y_ - z_ * x_), -1.0, 1.0)))
+            pitch = float(np.arcsin(_clip(2 * (w_ * y_ - z_ * x_), -1.0, 1.0)))
             for s in contract.SIDES:
                 share = weights[s] / total
                 if share <= 0 or (swing is not None and swing[0] == s):
                     continue
                 lim = g.attitude_max
-                out[f"{s}_hip_pitch"] = float(
-                    np.clip(g.pelvis_attitude * pitch * share, -lim, lim)
-                )
-                out[f"{s}_hip_roll"] = float(np.clip(g.pelvis_attitude * roll * share, -lim, lim))
+                out[f"{s}_hip_pitch"] = _clip(g.pelvis_attitude * pitch * share, -lim, lim)
+                out[f"{s}_hip_roll"] = _clip(g.pelvis_attitude * roll * share, -lim, lim)
         # Swing foot in the world: IK from the estimated pelvis pose (IMU orientation) to the
         # planned ankle, plus a DCM step shift; held and faded out after touch-down.
         if g.swing_world or g.step_dcm > 0:
@@ -489,9 +535,45 @@ class PatternReference:
     def __init__(self, pattern, sole_from_ankle: dict[str, np.ndarray]):
         self.pattern = pattern
         self.sole_from_ankle = sole_from_ankle
+        self._table: _GridInterp | None = None
+        self._cols: dict[str, slice] = {}
+
+    def _row(self, t: float) -> np.ndarray | None:
+        """Every interpolated series of a RetargetedPattern at t in one pass (_GridInterp:
+        the values np.interp gives one by one), or None for another kind of pattern."""
+        if self._table is None:
+            from robian_control.pattern.retarget import RetargetedPattern
+
+            p = self.pattern
+            cls = type(p)
+            if not (
+                isinstance(p, RetargetedPattern)
+                and all(
+                    getattr(cls, m) is getattr(RetargetedPattern, m)
+                    for m in ("com", "zmp_ref", "_interp")
+                )
+            ):
+                self._table = False  # type: ignore[assignment]
+                return None
+            series = {"com": p.com_plan, "zmp_ref": p.zmp_ref_grid}
+            for side, ft in p.feet.items():
+                series[f"{side}_pos"] = ft.pos
+                series[f"{side}_pitch"] = np.asarray(ft.pitch)[:, None]
+            cols, k = {}, 0
+            for name, arr in series.items():
+                cols[name] = slice(k, k + arr.shape[1])
+                k += arr.shape[1]
+            self._cols = cols
+            self._table = _GridInterp(p.t, np.hstack([series[n] for n in cols]))
+        if self._table is False:
+            return None
+        return self._table.at(t)
 
     def zmp_ref(self, t: float) -> np.ndarray:
         """Reference ZMP (x, y) [m] at t [s]."""
+        row = self._row(t)
+        if row is not None:
+            return row[self._cols["zmp_ref"]]
         return np.asarray(self.pattern.zmp_ref(t), dtype=float)
 
     @property
@@ -501,6 +583,9 @@ class PatternReference:
 
     def com(self, t: float) -> np.ndarray:
         """Planned whole-body CoM [m] at t [s]."""
+        row = self._row(t)
+        if row is not None:
+            return row[self._cols["com"]]
         return np.asarray(self.pattern.com(t), dtype=float)
 
     def pelvis(self, t: float) -> np.ndarray:
@@ -520,21 +605,32 @@ class PatternReference:
 
     def ankle(self, t: float, side: str) -> np.ndarray:
         """Planned ankle position [m] of a side at t [s]."""
+        row = self._row(t)
+        if row is not None:
+            return row[self._cols[f"{side}_pos"]]
         ft = self.pattern.feet[side]
         return np.array([np.interp(t, self.pattern.t, ft.pos[:, k]) for k in range(3)])
 
     def pitch(self, t: float, side: str) -> float:
         """Planned foot pitch [rad] of a side at t [s]."""
+        row = self._row(t)
+        if row is not None:
+            return float(row[self._cols[f"{side}_pitch"]][0])
         return float(np.interp(t, self.pattern.t, self.pattern.feet[side].pitch))
 
     def foot_positions(self, t: float) -> dict[str, np.ndarray]:
         """Planned sole-site positions [m] per side at t [s]."""
         grid = self.pattern.t
+        row = self._row(t)
         out = {}
         for side, off in self.sole_from_ankle.items():
-            ft = self.pattern.feet[side]
-            ankle = np.array([np.interp(t, grid, ft.pos[:, k]) for k in range(3)])
-            pitch = float(np.interp(t, grid, ft.pitch))
+            if row is not None:
+                ankle = row[self._cols[f"{side}_pos"]]
+                pitch = float(row[self._cols[f"{side}_pitch"]][0])
+            else:
+                ft = self.pattern.feet[side]
+                ankle = np.array([np.interp(t, grid, ft.pos[:, k]) for k in range(3)])
+                pitch = float(np.interp(t, grid, ft.pitch))
             c, s = np.cos(pitch), np.sin(pitch)
             rot_y = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
             out[side] = ankle + rot_y @ off

@@ -216,3 +216,20 @@ def test_ankle_strategy_pushes_the_com_back_towards_the_plan():
     # sagittally the CoM goes back; laterally, in double stance, the two ankles' roll
     # torques shift the ZMP but mostly load the closed leg chain (measured: no CoM motion)
     assert moved[0] < -0.0005
+
+
+def test_grid_interp_gives_numpys_interp_to_the_bit():
+    """balance._GridInterp (all of a pattern's series in one pass) against np.interp per
+    column: inside, at and between grid points, beyond both ends."""
+    from robian_control.balance import _GridInterp
+
+    rng = np.random.default_rng(3)
+    grid = np.cumsum(rng.uniform(1e-3, 3e-3, 500))
+    cols = rng.normal(size=(500, 7)) * rng.uniform(1e-3, 10.0, 7)
+    cols[100:110, 2] = cols[100, 2]  # flat stretch
+    table = _GridInterp(grid, cols)
+    ts = np.concatenate([rng.uniform(grid[0] - 0.05, grid[-1] + 0.05, 3000), grid[::7]])
+    for t in [*ts.tolist(), float(grid[0]), float(grid[-1]), float(grid[1])]:
+        want = np.array([np.interp(t, grid, cols[:, k]) for k in range(cols.shape[1])])
+        assert table.at(t).tobytes() == want.tobytes(), t
+    assert np.isnan(table.at(float("nan"))).all()
