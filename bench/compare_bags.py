@@ -1,11 +1,12 @@
 """Compare two bags message by message: per topic, the raw CDR bytes, log time and sequence.
 
-    .venv/bin/python bench/compare_bags.py REF_BAG NEW_BAG
+    .venv/bin/python bench/compare_bags.py REF_BAG NEW_BAG [--ignore-seq]
 
 /diagnostics is excluded (wall-clock rates and costs), and /robian/run_state is compared by
 payload only (its log time is wall clock before the first /clock). Exit 0 when identical,
 1 with the first differences otherwise. For speed work: every optimisation must leave the
-walk's bag unchanged.
+walk's bag unchanged. --ignore-seq: leave out the sequence numbers (a recorder without
+message info, --loss-check off under ROBIAN_EXECUTOR=events, stores 0).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ EXCLUDED = {"/diagnostics"}
 PAYLOAD_ONLY = {"/robian/run_state"}
 
 
-def messages(bag: Path) -> dict[str, list[tuple[int, bytes, int]]]:
+def messages(bag: Path, ignore_seq: bool = False) -> dict[str, list[tuple[int, bytes, int]]]:
     """Per topic, in the order written: (log time, CDR bytes, sequence)."""
     out: dict[str, list[tuple[int, bytes, int]]] = defaultdict(list)
     (mcap_file,) = Path(bag).glob("*.mcap")
@@ -29,13 +30,13 @@ def messages(bag: Path) -> dict[str, list[tuple[int, bytes, int]]]:
             if channel.topic in EXCLUDED:
                 continue
             t = 0 if channel.topic in PAYLOAD_ONLY else m.log_time
-            out[channel.topic].append((t, bytes(m.data), m.sequence))
+            out[channel.topic].append((t, bytes(m.data), 0 if ignore_seq else m.sequence))
     return out
 
 
-def compare(a: Path, b: Path) -> list[str]:
+def compare(a: Path, b: Path, ignore_seq: bool = False) -> list[str]:
     """Differences between bags a and b (empty: identical)."""
-    ma, mb = messages(a), messages(b)
+    ma, mb = messages(a, ignore_seq), messages(b, ignore_seq)
     problems = []
     if set(ma) != set(mb):
         problems.append(f"topics differ: {sorted(set(ma) ^ set(mb))}")
@@ -53,7 +54,7 @@ def compare(a: Path, b: Path) -> list[str]:
 
 def main() -> int:
     a, b = sys.argv[1:3]
-    problems = compare(Path(a), Path(b))
+    problems = compare(Path(a), Path(b), "--ignore-seq" in sys.argv)
     n = sum(len(v) for v in messages(Path(a)).values())
     if problems:
         print("DIFFERENT:\n  " + "\n  ".join(problems))

@@ -36,14 +36,16 @@ EXCLUDED = {contract.DIAGNOSTICS.name}
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 
-def _walk(out: Path, *args: str, scenario: str = "robian", duration: float = DURATION) -> None:
+def _walk(
+    out: Path, *args: str, scenario: str = "robian", duration: float = DURATION, env=None
+) -> None:
     cmd = [str(ROBIAN), "walk", "--scenario", scenario, "--duration", str(duration)]
     proc = subprocess.run(
         [*cmd, "--out", str(out), *args],
         capture_output=True,
         text=True,
         timeout=600,
-        env=os.environ.copy(),
+        env={**os.environ, **(env or {})},
     )
     if proc.returncode != 0:
         print(proc.stdout, proc.stderr, file=sys.stderr)
@@ -135,3 +137,18 @@ def test_composed_human_walk_equals_the_dds_graphs(tmp_path):
     assert {contract.UPPER_COMMAND.name, contract.TORSO_WRENCH_IN_WALK.name} <= topics
     for t in sorted(topics):
         assert a[t] == b[t], f"{t}: {len(a[t])} (DDS) vs {len(b[t])} (composed) messages differ"
+
+
+def test_events_executor_graph_gives_the_same_bag(bags, tmp_path):
+    """ROBIAN_EXECUTOR=events (rclpy's EventsExecutor in sim_node, gait_player and
+    zmp_controller; the recorder keeps its loss check): the same bag, sequence numbers
+    included, as the composed run."""
+    events = tmp_path / "events"
+    _walk(events, env={"ROBIAN_EXECUTOR": "events"})
+    _, composed = bags
+    (a, _), (b, _) = _messages(events), _messages(composed)
+    topics = set(a) - EXCLUDED
+    assert topics == set(b) - EXCLUDED
+    assert len(a[contract.JOINT_STATES.name]) == round(DURATION * contract.CONTROL_RATE_HZ) + 1
+    for t in sorted(topics):
+        assert a[t] == b[t], f"{t}: the EventsExecutor graph's bag differs"

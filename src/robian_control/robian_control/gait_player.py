@@ -21,7 +21,7 @@ from robian_control.player_tick import GaitPlayerTick
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
-from robian_msgs_py.lifecycle import run_until_finished
+from robian_msgs_py.lifecycle import executor_kind, make_executor, run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
@@ -56,7 +56,10 @@ class GaitPlayerNode(Node):
         self._state_sub = self.create_subscription(
             contract.JOINT_STATES.msg_class,
             contract.JOINT_STATES.name,
-            lambda msg, info: self._on_state(msg, info),
+            # the EventsExecutor cannot pass message info (ROBIAN_EXECUTOR=events)
+            (lambda msg, info: self._on_state(msg, info))
+            if executor_kind() != "events"
+            else (lambda msg: self._on_state(msg)),
             contract.JOINT_STATES.qos.to_rclpy(),
         )
         if self.leg_correction:
@@ -141,7 +144,11 @@ class GaitPlayerNode(Node):
 def main(args: list[str] | None = None) -> int:
     """Start gait_player; spin until the run is done or Ctrl-C."""
     return run_until_finished(
-        GaitPlayerNode, "gait_player", lambda node: [*node.pubs.values(), node.pub_diag], args
+        GaitPlayerNode,
+        "gait_player",
+        lambda node: [*node.pubs.values(), node.pub_diag],
+        args,
+        make_executor=make_executor,
     )
 
 

@@ -30,7 +30,7 @@ from robian_control.zmp_tick import INPUTS, ZmpTick, build_balance_controller
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
-from robian_msgs_py.lifecycle import run_until_finished
+from robian_msgs_py.lifecycle import executor_kind, make_executor, run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
@@ -92,11 +92,15 @@ class ZmpControllerNode(Node):
         self.watchdog = rt.InputWatchdog(silence)
         self._last_js = None
         self._subs = {}
+        # the EventsExecutor cannot pass message info (ROBIAN_EXECUTOR=events)
+        with_info = executor_kind() != "events"
         for t in INPUTS:
             self._subs[t.name] = self.create_subscription(
                 t.msg_class,
                 t.name,
-                lambda m, info, n=t.name: self._on_input(n, m, info),
+                (lambda m, info, n=t.name: self._on_input(n, m, info))
+                if with_info
+                else (lambda m, n=t.name: self._on_input(n, m)),
                 t.qos.to_rclpy(),
             )
         self.create_subscription(
@@ -196,7 +200,11 @@ class ZmpControllerNode(Node):
 def main(args: list[str] | None = None) -> int:
     """Start zmp_controller; spin until the run is done or Ctrl-C."""
     return run_until_finished(
-        ZmpControllerNode, "zmp_controller", lambda node: node.pubs.values(), args
+        ZmpControllerNode,
+        "zmp_controller",
+        lambda node: node.pubs.values(),
+        args,
+        make_executor=make_executor,
     )
 
 

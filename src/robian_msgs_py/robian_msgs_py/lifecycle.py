@@ -9,10 +9,46 @@ on stderr and status 2.
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable, Iterable
 
 from robian_msgs_py.publishing import flush
+
+#: The environment variable that picks the nodes' rclpy executor (bench/README.md):
+#: "single" (the default) or "events" (rclpy.experimental.EventsExecutor).
+EXECUTOR_ENV = "ROBIAN_EXECUTOR"
+EXECUTORS = ("single", "events")
+
+
+def executor_kind() -> str:
+    """The executor the node processes use: $ROBIAN_EXECUTOR, "single" when unset.
+
+    "events" is rclpy's EventsExecutor (DESIGN 8: about 1.5x the lockstep cycles of the
+    SingleThreadedExecutor), which cannot give callbacks the message info: the nodes then
+    take each input's latency from the callback's entry instead of DDS's reception time.
+    """
+    kind = os.environ.get(EXECUTOR_ENV, "") or "single"
+    if kind not in EXECUTORS:
+        raise ValueError(f"${EXECUTOR_ENV} = {kind!r}; allowed: {', '.join(EXECUTORS)}")
+    return kind
+
+
+def make_executor(kind: str | None = None):
+    """A new rclpy executor of `kind` (None: executor_kind()), after rclpy.init.
+
+    "events" falls back to the SingleThreadedExecutor where rclpy has no EventsExecutor.
+    """
+    from rclpy.executors import SingleThreadedExecutor
+
+    if (kind or executor_kind()) == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+
+            return EventsExecutor()
+        except ImportError:  # older rclpy: the standard executor works, only slower
+            pass
+    return SingleThreadedExecutor()
 
 
 def run_until_finished(

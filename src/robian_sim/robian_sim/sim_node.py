@@ -30,6 +30,7 @@ from rclpy.parameter import Parameter
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
+from robian_msgs_py.lifecycle import make_executor
 from robian_msgs_py.publishing import (
     PublishTimeout,
     create_contract_publisher,
@@ -354,7 +355,7 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = SimNode()
-        executor = rclpy.executors.SingleThreadedExecutor()
+        executor = make_executor()  # $ROBIAN_EXECUTOR (robian_msgs_py.lifecycle)
         executor.add_node(node)
         status = node.run(executor)
         node.flush()
