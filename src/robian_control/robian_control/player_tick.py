@@ -35,6 +35,9 @@ class GaitPlayerTick:
         self.leg_correction = bool(leg_correction)
         self.started = False
         self._pending: dict[int, dict[str, object]] = {}
+        # (leg names, correction names) -> their positions in the leg command, or None
+        # when names repeat (then added one by one, as before)
+        self._index: dict[tuple, np.ndarray | None] = {}
         # what the transport passed with the state of the last tick answered (its
         # reception time, for the latency of a real-time node)
         self.completed_received: object = None
@@ -75,9 +78,18 @@ class GaitPlayerTick:
         _, names, dq, _, _ = cv.joint_trajectory_arrays(slot["correction"])
         leg = targets[contract.LEG_COMMAND.name]
         q = np.array(leg.q, dtype=float)
-        index = {n: i for i, n in enumerate(leg.names)}
-        for n, v in zip(names, dq, strict=True):
-            q[index[n]] += v
+        key = (tuple(leg.names), tuple(names))
+        if key not in self._index:
+            index = {n: i for i, n in enumerate(leg.names)}
+            idx = [index[n] for n in names]  # KeyError for a joint the legs lack, as before
+            self._index[key] = np.array(idx, dtype=int) if len(set(idx)) == len(idx) else None
+        idx = self._index[key]
+        if idx is not None and len(dq) == len(idx):
+            q[idx] += dq  # one addition per joint: the loop's values
+        else:
+            index = {n: i for i, n in enumerate(leg.names)}
+            for n, v in zip(names, dq, strict=True):
+                q[index[n]] += v
         targets[contract.LEG_COMMAND.name] = JointTargets(leg.names, q, leg.qd, leg.qdd)
         self.completed_received = slot["received"]
         return self._messages(stamp, targets)

@@ -58,6 +58,7 @@ class SimTick:
         self.fell_at: float | None = None
         self.step_cost_s = 0.0
         self._upper = UpperBodyLaws(gait)
+        self._known_names: set[tuple[str, ...]] = set()  # joint name lists already checked
 
     # -------------------------------------------------------------- commands
     def _reject(self, reason: str) -> str:
@@ -77,10 +78,14 @@ class SimTick:
             return self._reject("empty")
         if len(q) != len(names) or len(qd) != len(names):
             return self._reject("size")
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        if not (np.isfinite(q).all() and np.isfinite(qd).all()):
             return self._reject("nan")
-        if any(n not in self.sim._act_of_joint for n in names):
-            return self._reject("joint_names")
+        key = tuple(names)
+        if key not in self._known_names:
+            if any(n not in self.sim._act_of_joint for n in names):
+                return self._reject("joint_names")
+            if len(self._known_names) < 64:  # bounded: a stream of new name lists
+                self._known_names.add(key)
         if self.clock_mode == "lockstep" and stamp != self.sim.time_ns:
             return self._reject("stamp")
         self.pending[topic] = (stamp, names, q, qd)
