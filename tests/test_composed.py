@@ -41,14 +41,16 @@ RECEPTION_LOGGED = {contract.RUN_STATE.name}
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 
-def _walk(out: Path, *args: str, scenario: str = "robian", duration: float = DURATION) -> None:
+def _walk(
+    out: Path, *args: str, scenario: str = "robian", duration: float = DURATION, env=None
+) -> None:
     cmd = [str(ROBIAN), "walk", "--scenario", scenario, "--duration", str(duration)]
     proc = subprocess.run(
         [*cmd, "--out", str(out), *args],
         capture_output=True,
         text=True,
         timeout=600,
-        env=os.environ.copy(),
+        env={**os.environ, **(env or {})},
     )
     if proc.returncode != 0:
         print(proc.stdout, proc.stderr, file=sys.stderr)
@@ -65,6 +67,11 @@ def _messages(bag: Path) -> tuple[dict[str, list[tuple[int, bytes, int]]], dict[
             out[channel.topic].append((m.log_time, bytes(m.data), m.sequence))
             types[channel.topic] = schema.name
     return out, types
+
+
+def _compared(msgs: dict[str, list[tuple[int, bytes, int]]], topic: str) -> list[tuple]:
+    """A topic's messages as compared: without log times for RECEPTION_LOGGED topics."""
+    return [m[1:] for m in msgs[topic]] if topic in RECEPTION_LOGGED else msgs[topic]
 
 
 @pytest.fixture(scope="module")
@@ -97,9 +104,7 @@ def test_composed_bag_equals_the_dds_graphs_bag(bags):
     assert len(a[contract.JOINT_STATES.name]) == ticks
     for t in sorted(topics):
         assert ta[t] == tb[t], f"{t}: type {ta[t]} (DDS) vs {tb[t]} (composed)"
-        ma, mb = a[t], b[t]
-        if t in RECEPTION_LOGGED:
-            ma, mb = [m[1:] for m in ma], [m[1:] for m in mb]
+        ma, mb = _compared(a, t), _compared(b, t)
         first = next((i for i, (x, y) in enumerate(zip(ma, mb, strict=False)) if x != y), None)
         assert ma == mb, (
             f"{t}: {len(ma)} (DDS) vs {len(mb)} (composed) messages, first difference "
@@ -142,7 +147,21 @@ def test_composed_human_walk_equals_the_dds_graphs(tmp_path):
     assert topics == set(b) - EXCLUDED
     assert {contract.UPPER_COMMAND.name, contract.TORSO_WRENCH_IN_WALK.name} <= topics
     for t in sorted(topics):
-        ma, mb = a[t], b[t]
-        if t in RECEPTION_LOGGED:
-            ma, mb = [m[1:] for m in ma], [m[1:] for m in mb]
+        ma, mb = _compared(a, t), _compared(b, t)
         assert ma == mb, f"{t}: {len(ma)} (DDS) vs {len(mb)} (composed) messages differ"
+
+
+def test_events_executor_graph_gives_the_same_bag(bags, tmp_path):
+    """ROBIAN_EXECUTOR=events (rclpy's EventsExecutor in sim_node, gait_player and
+    zmp_controller; the recorder keeps its loss check): the same bag, sequence numbers
+    included, as the composed run."""
+    events = tmp_path / "events"
+    _walk(events, env={"ROBIAN_EXECUTOR": "events"})
+    _, composed = bags
+    (a, _), (b, _) = _messages(events), _messages(composed)
+    topics = set(a) - EXCLUDED
+    assert topics == set(b) - EXCLUDED
+    assert len(a[contract.JOINT_STATES.name]) == round(DURATION * contract.CONTROL_RATE_HZ) + 1
+    for t in sorted(topics):
+        ma, mb = _compared(a, t), _compared(b, t)
+        assert ma == mb, f"{t}: the EventsExecutor graph's bag differs"
