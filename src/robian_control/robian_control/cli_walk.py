@@ -27,6 +27,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from robian_control.human_balance import SETUPS as HUMAN_SETUPS
 from robian_msgs_py import contract, realtime
 from robian_msgs_py.cli.common import CliError, parser
 from robian_msgs_py.launch import LaunchError, NodeProcess, find_executable, ros_args
@@ -214,16 +215,20 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     c = contract
     # DCM ankle strategy (zmp_controller -> /zmp_controller/leg_correction -> gait_player)
     ankle = model == "robian16" and not args.no_zmp and not args.no_ankle
+    # human25 with a balance setup: zmp_controller runs its leg strategies (no masses)
+    human = model == "human25" and getattr(args, "setup", None) is not None
     player = {
         "model": model,
         "pattern": args.pattern,
         "gait_source": args.gait,
-        "leg_correction": ankle,
+        "leg_correction": ankle or human,
         "control_rate": rate,
         "expected_readers": [f"{c.LEG_COMMAND.name}:2"]
         + ([f"{c.UPPER_COMMAND.name}:2"] if model == "human25" else []),
         **common,
     }
+    if human:
+        player["human_setup"] = args.setup
     nodes.append(
         ("gait_player", [str(find_executable("robian_control", "gait_player")), *ros_args(player)])
     )
@@ -254,12 +259,36 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
                 [str(find_executable("robian_control", "zmp_controller")), *ros_args(zmp)],
             )
         )
+    if human:
+        subscribers += 1  # zmp_controller
+        zmp = {
+            "model": model,
+            "human_setup": args.setup,
+            "gait_source": args.gait,
+            "control_rate": rate,
+            "expected_readers": [
+                f"{c.ZMP.name}:1",
+                f"{c.ZMP_FILTERED.name}:1",
+                f"{c.LEG_CORRECTION.name}:2",
+            ],
+            **common,
+        }
+        nodes.append(
+            (
+                "zmp_controller",
+                [str(find_executable("robian_control", "zmp_controller")), *ros_args(zmp)],
+            )
+        )
     # + robian walk's own listener (Progress: robot time of an external robot), so
     # that it never stands in for the recorder when the simulator counts readers
     sim_params["expected_subscribers"] = subscribers + 1
     two = [c.TORSO_WRENCH, c.IMU, c.FOOT_CONTACT_LEFT, c.FOOT_CONTACT_RIGHT]
+
+    def readers(t) -> int:  # the recorder, and zmp_controller or gse_node
+        return 2 if model == "robian16" or (human and t != c.TORSO_WRENCH) else 1
+
     sim_params["expected_readers"] = (
-        [f"{t.name}:{2 if model == 'robian16' else 1}" for t in two]
+        [f"{t.name}:{readers(t)}" for t in two]
         + [f"{c.CLOCK.name}:1", f"{c.ODOM.name}:1"]
         + ([f"{c.TORSO_WRENCH_IN_WALK.name}:1"] if model == "human25" else [])
     )
@@ -316,6 +345,13 @@ def parse_args(argv: list[str], prog: str = "robian walk") -> argparse.Namespace
         default="retargeted",
         help="robian16 legs: the ZMP-consistent pattern or the raw human replay",
     )
+    p.add_argument(
+        "--setup",
+        choices=sorted(HUMAN_SETUPS),
+        default=None,
+        help="human25: the retargeted walk with this balance setup (robian_control."
+        "human_balance; zmp_controller runs its leg strategies, no moving masses)",
+    )
     p.add_argument("--no-zmp", action="store_true", help="ZMP control off (GSE laws unchanged)")
     p.add_argument(
         "--no-ankle", action="store_true", help="no DCM ankle strategy: the moving masses alone"
@@ -370,6 +406,11 @@ def parse_args(argv: list[str], prog: str = "robian walk") -> argparse.Namespace
     robot, _ = parse_robot(args.robot)
     if args.torso_wrench and robot == "sim":
         raise CliError("--torso-wrench is for --robot external|replay:BAG (sim_node has its own)")
+    if args.setup is not None and (args.scenario != "human" or args.pattern != "retargeted"):
+        raise CliError(
+            f"--setup {args.setup} is for --scenario human --pattern retargeted, got "
+            f"--scenario {args.scenario} --pattern {args.pattern}"
+        )
     if args.duration < 0:
         raise CliError(f"--duration must be >= 0 s, got {args.duration}")
     return args
@@ -391,7 +432,9 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
 
     total = args.duration or float(load_gait(args.gait).duration)
     print(
-        f"robian walk: {args.scenario} ({args.pattern}, ZMP {'off' if args.no_zmp else 'on'}, "
+        f"robian walk: {args.scenario} ({args.pattern}"
+        + (f", setup {args.setup}" if args.setup else "")
+        + f", ZMP {'off' if args.no_zmp else 'on'}, "
         f"{args.clock}, robot {args.robot}), {total:.2f} s -> {out}",
         file=sys.stderr,
     )

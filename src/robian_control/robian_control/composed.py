@@ -158,6 +158,7 @@ def run_composed(
     leg_laws=None,
     controller: Mapping[str, object] | None = None,
     on_tick: Callable[[Simulation, Observation], bool] | None = None,
+    human_setup=None,
 ) -> ComposedRun:
     """Run the walk graph of `scenario` ("robian" | "human") composed, in lockstep.
 
@@ -176,6 +177,12 @@ def run_composed(
     controller, keyword overrides of robian_control.balance.controller_for;
     on_tick(sim, obs), called with each tick's observation before its messages: True
     ends the run there (as done).
+
+    human_setup (scenario "human"): a robian_control.human_balance.HumanWalkSetup or its
+    SETUPS name; zmp_controller then runs for human25 (HumanBalanceController: the setup's
+    leg strategies on /zmp_controller/leg_correction, no moving masses) and gait_player
+    plays the setup's pattern (human_player; pattern is then ignored); leg_laws replaces the
+    setup's leg pattern in both. None: the plain graph (sim_node and gait_player).
     """
     from robian_control.player_tick import GaitPlayerTick
     from robian_sim.gait import load_gait
@@ -220,21 +227,34 @@ def run_composed(
             **kw,
         )
         zmp = ZmpTick(core)
+    elif human_setup is not None:
+        from robian_control import human_balance as hb
+        from robian_control.zmp_tick import HUMAN_INPUTS, ZmpTick
+
+        setup = hb.human_setup(human_setup) if isinstance(human_setup, str) else human_setup
+        laws = hb.human_leg_laws(gait, setup) if leg_laws is None else leg_laws
+        core = hb.human_controller(setup, gait_source, rate, params=params, leg_laws=laws)
+        zmp = ZmpTick(core, inputs=HUMAN_INPUTS)
     player = GaitPlayerTick(
-        model, pattern, gait_source, leg_correction=zmp is not None and zmp.core.legs is not None
+        model,
+        "human" if gse is None and zmp is not None else pattern,  # human setup: replaced
+        gait_source,
+        leg_correction=zmp is not None and zmp.core.legs is not None,
     )
-    if leg_laws is not None:
+    if gse is None and zmp is not None:
+        player.player = hb.human_player(setup, gait_source, leg_laws=laws)
+    elif leg_laws is not None:
         player.player.leg_laws = leg_laws
     bus.subscribe(contract.JOINT_STATES.name, player.on_state)
     if player.leg_correction:
         bus.subscribe(contract.LEG_CORRECTION.name, player.on_correction)
     commands = [contract.LEG_COMMAND.name]
     if zmp is not None:
-        from robian_control.zmp_tick import INPUTS
-
-        bus.subscribe(contract.TORSO_WRENCH.name, gse.on_wrench)
-        for t in INPUTS:
+        if gse is not None:
+            bus.subscribe(contract.TORSO_WRENCH.name, gse.on_wrench)
+        for t in zmp.inputs:
             bus.subscribe(t.name, lambda m, n=t.name: zmp.on_input(n, m))
+    if gse is not None:
         commands.append(contract.RPPP_COMMAND.name)
     else:
         commands.append(contract.UPPER_COMMAND.name)
@@ -307,7 +327,7 @@ def walk_composed(args, out: Path) -> int:
     """`robian walk --composed`: run, print the summary from the bag; 0 done, 1 aborted.
 
     args: robian walk's parsed arguments (scenario, pattern, no_zmp, no_ankle, duration,
-    gait, rate, dt, stop_after_fall, json, clock: lockstep only).
+    gait, rate, dt, stop_after_fall, json, clock: lockstep only, setup: human25's).
     """
     from robian_msgs_py.cli.common import CliError
 
@@ -331,6 +351,7 @@ def walk_composed(args, out: Path) -> int:
         dt=float(args.dt),
         stop_after_fall=0.5 if args.stop_after_fall is None else float(args.stop_after_fall),
         progress=progress,
+        human_setup=getattr(args, "setup", None),
     )
     if tty:
         print(file=sys.stderr)

@@ -8,6 +8,10 @@ aborted.
 With the parameter leg_correction (robian walk sets it when zmp_controller runs its DCM
 ankle strategy), the /leg/joint_command of tick k waits for zmp_controller's
 /zmp_controller/leg_correction of tick k and adds its offsets to the pattern's targets.
+
+With the parameter human_setup (model human25; a robian_control.human_balance.SETUPS name,
+e.g. "balanced"), the legs play that setup's retargeted pattern and the upper body its
+scaled swing (human_balance.human_player); "" (default): the plain laws of `pattern`.
 """
 
 from __future__ import annotations
@@ -39,13 +43,27 @@ class GaitPlayerNode(Node):
         self.declare_parameter("pattern", "retargeted")
         self.declare_parameter("gait_source", "normative")
         self.declare_parameter("leg_correction", False)
+        self.declare_parameter("human_setup", "")
         self.leg_correction = bool(self.get_parameter("leg_correction").value)
         model = self.get_parameter("model").value
         pattern = self.get_parameter("pattern").value
-        # the per-tick reaction, shared with the composed runner (robian_control.composed)
+        setup = str(self.get_parameter("human_setup").value)
+        # the per-tick reaction, shared with the composed runner (robian_control.composed);
+        # a human setup replaces its player (so the default retargeting is not planned)
         self.reaction = GaitPlayerTick(
-            model, pattern, self.get_parameter("gait_source").value, self.leg_correction
+            model,
+            "human" if setup else pattern,
+            self.get_parameter("gait_source").value,
+            self.leg_correction,
         )
+        if setup:
+            from robian_control.human_balance import human_player, human_setup
+
+            if model != "human25":
+                raise ValueError(f"parameter 'human_setup' = {setup!r} needs model human25")
+            self.reaction.player = human_player(
+                human_setup(setup), self.get_parameter("gait_source").value
+            )
         self.player = self.reaction.player
         # real time (issue 10): latency per tick, and a hold command when the robot goes silent
         self.declare_parameter("control_rate", contract.CONTROL_RATE_HZ)

@@ -200,17 +200,162 @@ def human25_pattern(gait: Any, setup: HumanWalkSetup):
 
 
 class UpperSwing:
-    """The upper-body targets after t_from [s] scaled about their first posture q0 there:
-    q0 + scale (q - q0), qd scaled alike (scale 1: unchanged)."""
+    """The upper-body targets after t_from [s] scaled about the laws' posture q0 there:
+    q0 + scale (q - q0), qd and qdd scaled alike (scale 1: unchanged). A pure function of
+    the time and the laws (the same answer whichever ticks were asked before)."""
 
-    def __init__(self, scale: float, t_from: float):
+    def __init__(self, scale: float, t_from: float, q0: np.ndarray):
         self.scale, self.t_from = float(scale), float(t_from)
-        self._q0: np.ndarray | None = None
+        self.q0 = np.asarray(q0, dtype=float)
 
-    def apply(self, t: float, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(q [rad], qd [rad/s]) at time t [s]."""
+    @classmethod
+    def for_gait(cls, scale: float, gait: Any) -> UpperSwing:
+        """From the start of gait's launching stage, about its upper-body posture there."""
+        t0 = next(st.t0 for st in gait.stages if st.name == "launching")
+        q, _, _ = gait.evaluate(t0)
+        names = list(gait.joint_names)
+        return cls(scale, t0, np.asarray(q)[[names.index(n) for n in contract.UPPER_JOINTS]])
+
+    def apply(
+        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q [rad], qd [rad/s], qdd [rad/s^2]) of contract.UPPER_JOINTS at time t [s]."""
         if self.scale == 1.0 or t <= self.t_from:
-            return q, qd
-        if self._q0 is None:
-            self._q0 = np.array(q, dtype=float)
-        return self._q0 + self.scale * (np.asarray(q) - self._q0), self.scale * np.asarray(qd)
+            return q, qd, qdd
+        s = self.scale
+        return self.q0 + s * (np.asarray(q) - self.q0), s * np.asarray(qd), s * np.asarray(qdd)
+
+
+# -- the balanced walk as the node graph runs it (zmp_controller and gait_player for human25) --
+
+
+def human_setup(name: str) -> HumanWalkSetup:
+    """The HumanWalkSetup named name (a key of SETUPS); ValueError naming the allowed ones."""
+    if name not in SETUPS:
+        raise ValueError(f"human setup {name!r}: allowed {', '.join(sorted(SETUPS))}")
+    return SETUPS[name]
+
+
+def human_leg_laws(gait: Any, setup: HumanWalkSetup):
+    """The retargeted leg pattern of setup (human25_pattern if it changes the plan, else
+    GaitPlayer's default retargeting of gait)."""
+    if setup.retargets:
+        return human25_pattern(gait, setup)
+    from robian_control.pattern import retarget
+
+    return retarget(gait)
+
+
+class HumanBalanceController:
+    """zmp_controller's core for human25: the leg strategies of a HumanWalkSetup, no masses.
+
+    A robian_control.balance.BalanceController with the moving masses off and no strokes
+    (human25 has no RPPP), odometry on the planned footholds, the setup's LegStrategyGains
+    (ankle DCM, pelvis attitude, ...), plus FootRollCompensation: its offsets are added to
+    the leg strategies' in BalanceOutput.leg_offsets, which zmp_controller publishes on
+    /zmp_controller/leg_correction for gait_player to add to the pattern's /leg command.
+    Inputs are what hardware has (joint positions, the pelvis IMU, the foot wrenches); the
+    foot load is the wrench's normal force in the sole frame.
+
+    kinematics: FootKinematics of human25; leg_laws: the RetargetedPattern gait_player plays;
+    setup: the HumanWalkSetup; dt: control period [s]; mass: the manikin's mass [kg].
+    """
+
+    def __init__(self, kinematics, leg_laws, setup: HumanWalkSetup, dt: float, mass: float):
+        from robian_control.balance import BalanceController, LegStrategyGains, PatternReference
+
+        self.setup = setup
+        self.inner = BalanceController(
+            kinematics,
+            PatternReference(leg_laws, kinematics.sole_from_ankle),
+            strokes={},
+            dt=dt,
+            enabled=False,  # no moving masses on the manikin
+            legs=LegStrategyGains(ankle_dcm=setup.ankle_dcm, mass=mass, **setup.legs),
+        )
+        self.feet = (
+            FootRollCompensation(kinematics, setup.foot_roll) if setup.foot_roll > 0 else None
+        )
+
+    # what ZmpTick and zmp_controller read of a BalanceController
+    @property
+    def legs(self):
+        """The LegStrategyGains (never None: the leg correction is always published)."""
+        return self.inner.legs
+
+    @property
+    def enabled(self) -> bool:
+        """ZMP control by moving masses: never on the manikin."""
+        return False
+
+    @property
+    def clamp_count(self) -> int:
+        """Slider clamps: none without sliders."""
+        return 0
+
+    @property
+    def odometry(self) -> str:
+        """The leg odometry of the inner controller ("planned")."""
+        return self.inner.odometry
+
+    def update(self, t, joint_names, q, imu_quat_wxyz, foot_wrenches, gse_names=(),
+               gse_q=None, gse_qd=None, gse_qdd=None):  # fmt: skip
+        """One tick at t [s] (BalanceController.update's arguments; no GSE laws): its
+        BalanceOutput, leg_offsets including the foot roll compensation [rad]."""
+        empty = np.zeros(0)
+        out = self.inner.update(
+            t, joint_names, q, imu_quat_wxyz, foot_wrenches, (), empty, empty, empty
+        )
+        if self.feet is not None:
+            load = {s: float(foot_wrenches[s][2]) for s in contract.SIDES}
+            for name, off in self.feet.offsets(joint_names, q, imu_quat_wxyz, load).items():
+                out.leg_offsets[name] = out.leg_offsets.get(name, 0.0) + off
+        return out
+
+
+def human_controller(
+    setup: HumanWalkSetup,
+    gait_source: str = "normative",
+    control_rate: float = contract.CONTROL_RATE_HZ,
+    params: dict | None = None,
+    leg_laws=None,
+) -> HumanBalanceController:
+    """zmp_controller's core for human25 with setup (what `robian walk --scenario human
+    --setup NAME` runs). gait_source: the gait whose retargeting is the reference;
+    control_rate [Hz]; params: a loaded parameter file (None: the shipped one); leg_laws: a
+    RetargetedPattern instead of setup's (human_leg_laws)."""
+    from robian_control.balance import FootKinematics
+    from robian_sim.gait import load_gait
+    from robian_sim.models.builder import build_model
+    from robian_sim.params import load_params
+
+    params = load_params(None) if params is None else params
+    model = build_model("human25", params=params)
+    if leg_laws is None:
+        leg_laws = human_leg_laws(load_gait(gait_source), setup)
+    return HumanBalanceController(
+        FootKinematics(model), leg_laws, setup, 1.0 / float(control_rate),
+        float(np.sum(model.body_mass)),
+    )  # fmt: skip
+
+
+def human_player(setup: HumanWalkSetup, gait_source: str = "normative", leg_laws=None):
+    """gait_player's GaitPlayer for human25 with setup: the setup's retargeted legs
+    (human_leg_laws, or leg_laws) and the upper body's swing scaled by setup.upper_swing
+    (UpperSwing) from the launching stage on."""
+    from robian_control.player import GaitPlayer, JointTargets
+
+    class _SetupPlayer(GaitPlayer):
+        def targets(self, t: float):
+            out = super().targets(t)
+            name = contract.UPPER_COMMAND.name
+            tg = out[name]
+            q, qd, qdd = self.upper_swing.apply(t, tg.q, tg.qd, tg.qdd)
+            out[name] = JointTargets(tg.names, q, qd, qdd)
+            return out
+
+    player = _SetupPlayer("human25", "human", gait_source)  # legs replaced below
+    player.pattern = "retargeted"
+    player.leg_laws = human_leg_laws(player.gait, setup) if leg_laws is None else leg_laws
+    player.upper_swing = UpperSwing.for_gait(setup.upper_swing, player.gait)
+    return player

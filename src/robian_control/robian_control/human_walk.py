@@ -1,10 +1,10 @@
-"""The human25 walk without ROS: the graph's lockstep loop in one process, for experiments.
+"""The human25 walk without ROS: the graph's lockstep reactions in one process, for experiments.
 
-sim_node + gait_player in lockstep are a pure function of the tick: observe tick
-k, answer with the targets of tick k, step. This module runs that same loop on
-robian_sim's Simulation and robian_control's GaitPlayer directly (the joint states
-equal a lockstep bag's bit for bit, tested), ten times faster than the graph, so
-leg strategies for the human manikin can be measured before they go into a node.
+sim_node + gait_player (+ zmp_controller for human25 with a balance setup) in lockstep
+are a pure function of the tick: observe tick k, answer with the targets of tick k,
+step. This module runs those reactions through robian_control.composed.run_composed
+without a bag (the joint states equal a lockstep bag's bit for bit, tested), so what is
+measured here is what `robian walk --scenario human [--setup NAME]` does.
 
 The human manikin has no moving masses; the one balance measure offered is the
 ankle strategy of robian_control.balance driven by the DCM error (DESIGN 7: never
@@ -28,11 +28,7 @@ import math
 import sys
 from dataclasses import asdict, dataclass, replace
 
-import numpy as np
-
 from robian_control.human_balance import SETUPS, HumanWalkSetup
-from robian_control.player import GaitPlayer
-from robian_msgs_py import contract
 
 
 @dataclass
@@ -62,8 +58,9 @@ def run_human_walk(
     gait_source: str = "normative",
     on_tick=None,
     setup=None,
+    params: dict | None = None,
 ) -> HumanWalkResult:
-    """Walk human25 in the graph's lockstep order until the schedule ends or it falls.
+    """Walk human25 through the graph's reactions until the schedule ends or it falls.
 
     pattern: "human" (raw replay by joint PD) or "retargeted" (the ZMP-consistent
     leg pattern of robian_control.pattern, planned for the legs human25 shares with
@@ -72,10 +69,14 @@ def run_human_walk(
     needs pattern "retargeted", whose plan gives the reference DCM); on_tick:
     callback(observation) per tick (e.g. to collect joint states); setup: a
     human_balance.HumanWalkSetup (None: HumanWalkSetup(ankle_dcm=ankle_dcm); else its own
-    ankle_dcm is used and the argument must be 0).
+    ankle_dcm is used and the argument must be 0); params: a loaded parameter file (None:
+    the shipped one).
+
+    The run is robian_control.composed.run_composed without a bag: sim_node's and
+    gait_player's reactions and, with any balance measure, zmp_controller's for human25
+    (human_balance.HumanBalanceController), i.e. `robian walk --scenario human --setup NAME`.
     """
-    from robian_control.human_balance import FootRollCompensation, UpperSwing, human25_pattern
-    from robian_sim.sim_core import build_simulation
+    from robian_control.composed import run_composed
 
     if ankle_dcm < 0 or not math.isfinite(ankle_dcm):
         raise ValueError(f"ankle_dcm must be a finite number >= 0, got {ankle_dcm}")
@@ -83,87 +84,45 @@ def run_human_walk(
         setup = HumanWalkSetup(ankle_dcm=ankle_dcm)
     elif ankle_dcm != 0:
         raise ValueError(f"give ankle_dcm in the setup, not both (got {ankle_dcm})")
-    ankle_dcm = setup.ankle_dcm
     if setup != HumanWalkSetup() and pattern != "retargeted":
         raise ValueError(
             f"the balance measures need the retargeted pattern's reference, got {pattern!r}"
         )
-    sim, _ = build_simulation("human25", with_embedded=False)
-    sim.reset_standing()
-    player = GaitPlayer("human25", pattern, gait_source)
-    if setup.retargets:
-        player.leg_laws = human25_pattern(player.gait, setup)
-    total = float(duration) if duration is not None else player.duration
-    if total <= 0:
-        raise ValueError(f"duration must be > 0 s, got {total}")
-    balance = None
-    if ankle_dcm > 0 or setup.legs:
-        from robian_control.balance import (
-            BalanceController,
-            FootKinematics,
-            LegStrategyGains,
-            PatternReference,
-        )
+    if duration is not None and not duration > 0:
+        raise ValueError(f"duration must be > 0 s, got {duration}")
+    w = {"p0": None, "fell": None, "tilt": 0.0, "obs": None}
 
-        kin = FootKinematics(sim.model)
-        mass = float(np.sum(sim.model.body_mass))
-        balance = BalanceController(
-            kin,
-            PatternReference(player.leg_laws, kin.sole_from_ankle),
-            strokes={},
-            dt=1.0 / sim.control_rate,
-            enabled=False,  # no moving masses on the manikin
-            legs=LegStrategyGains(ankle_dcm=ankle_dcm, mass=mass, **setup.legs),
-        )
-    feet = None
-    if setup.foot_roll > 0:
-        from robian_control.balance import FootKinematics
-
-        feet = FootRollCompensation(FootKinematics(sim.model), setup.foot_roll)
-    launch = next(st.t0 for st in player.gait.stages if st.name == "launching")
-    upper = UpperSwing(setup.upper_swing, launch)
-    n = round(total * sim.control_rate)
-    p0 = None
-    fell = None
-    max_tilt = 0.0
-    empty = np.zeros(0)
-    for k in range(n + 1):
-        obs = sim.observe()
+    def tick(sim, obs) -> bool:
         if on_tick is not None:
             on_tick(obs)
-        t = obs.time_ns * 1e-9
-        if p0 is None:
-            p0 = obs.base_pos.copy()
-        max_tilt = max(max_tilt, math.degrees(sim.base_tilt()))
+        if w["p0"] is None:
+            w["p0"] = obs.base_pos.copy()
+        w["obs"] = obs
+        w["tilt"] = max(w["tilt"], math.degrees(sim.base_tilt()))
         if sim.fallen():
-            fell = t
-            break
-        if k == n:
-            break
-        if k == 0:
-            player.start_from(t, dict(zip(obs.joint_names, obs.q, strict=True)))
-        targets = player.targets(t)
-        leg = targets[contract.LEG_COMMAND.name]
-        q = np.array(leg.q, dtype=float)
-        if balance is not None:
-            out = balance.update(
-                t, obs.joint_names, obs.q, obs.imu_quat_wxyz, obs.foot_wrench, (), empty, empty,
-                empty,
-            )  # fmt: skip
-            for name, off in out.leg_offsets.items():
-                q[leg.names.index(name)] += off
-        if feet is not None:
-            offs = feet.offsets(obs.joint_names, obs.q, obs.imu_quat_wxyz, obs.foot_normal_force)
-            for name, off in offs.items():
-                q[leg.names.index(name)] += off
-        sim.apply_command(leg.names, q, leg.qd)
-        up = targets[contract.UPPER_COMMAND.name]
-        sim.apply_command(up.names, *upper.apply(t, up.q, up.qd))
-        sim.step()
-    d = obs.base_pos - p0
-    return HumanWalkResult(
-        pattern, ankle_dcm, fell, t, sim.tick, float(d[0]), float(d[1]), max_tilt
+            w["fell"] = obs.time_ns * 1e-9
+            return True
+        return False
+
+    run = run_composed(
+        None,
+        scenario="human",
+        pattern=pattern,
+        duration=0.0 if duration is None else float(duration),
+        gait_source=gait_source,
+        stop_after_fall=-1.0,  # the first fallen tick ends it (tick above)
+        params=params,
+        on_tick=tick,
+        human_setup=None if setup == HumanWalkSetup() else setup,
     )
+    if run.status != 0:
+        raise RuntimeError(f"human walk aborted at tick {run.ticks}: {run.error}")
+    obs = w["obs"]
+    d = obs.base_pos - w["p0"]
+    return HumanWalkResult(
+        pattern, setup.ankle_dcm, w["fell"], obs.time_ns * 1e-9, run.ticks, float(d[0]),
+        float(d[1]), w["tilt"],
+    )  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -13,6 +13,12 @@ target offsets of each tick on /zmp_controller/leg_correction (all 12 contract.L
 where none); gait_player (parameter leg_correction) adds them to the pattern's
 /leg/joint_command of the same tick, so the robot still executes one leg command, from one
 node.
+
+For the human manikin (parameter model "human25", with human_setup naming a
+robian_control.human_balance.SETUPS entry, e.g. "balanced"): no moving masses and no GSE
+laws; the inputs are /joint_states, /imu and both /foot_contact, the core is
+human_balance.HumanBalanceController (the setup's leg strategies and foot roll compensation),
+and the outputs /zmp, /zmp/filtered and /zmp_controller/leg_correction (no /rppp).
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from rclpy.node import Node
 
 from robian_control.balance import DEFAULT_ANKLE_DCM, DEFAULT_ODOMETRY, DEFAULT_PELVIS_ATTITUDE
 from robian_control.zmp import MassLawGains
-from robian_control.zmp_tick import INPUTS, ZmpTick, build_balance_controller
+from robian_control.zmp_tick import HUMAN_INPUTS, INPUTS, ZmpTick, build_balance_controller
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
@@ -44,6 +50,14 @@ OUTPUTS = (
     contract.RPPP_COMMAND,
     contract.DIAGNOSTICS,
 )
+#: What zmp_controller does not publish for human25 (no moving masses, no RPPP)
+HUMAN_ABSENT = (contract.ZMP_MASS_ACCEL, contract.RPPP_COMMAND)
+
+
+def _load(path: str) -> dict:
+    from robian_sim.params import load_params
+
+    return load_params(path)
 
 
 class ZmpControllerNode(Node):
@@ -69,30 +83,48 @@ class ZmpControllerNode(Node):
         self.declare_parameter("pelvis_attitude", DEFAULT_PELVIS_ATTITUDE)
         # references follow the feet's landing offsets (BalanceController._feet_shift)
         self.declare_parameter("ref_follows_feet", True)
+        # "robian16" or "human25" (with human_setup, a human_balance.SETUPS name)
+        self.declare_parameter("model", "robian16")
+        self.declare_parameter("human_setup", "balanced")
         gp = self.get_parameter
         gains = MassLawGains(k_zmp=gp("k_zmp").value, k_p=gp("k_p").value, k_v=gp("k_v").value)
-        self.core = build_balance_controller(
-            gp("params_file").value or None,
-            gp("gait_source").value,
-            float(gp("control_rate").value),
-            float(gp("cutoff_hz").value),
-            gains,
-            bool(gp("zmp_enabled").value),
-            odometry=str(gp("odometry").value),
-            ankle_dcm=float(gp("ankle_dcm").value),
-            pelvis_attitude=float(gp("pelvis_attitude").value),
-            ref_follows_feet=bool(gp("ref_follows_feet").value),
-        )
+        self.model = str(gp("model").value)
+        if self.model not in contract.MODELS:
+            raise ValueError(f"parameter 'model' = {self.model!r}; allowed: {contract.MODELS}")
+        inputs = INPUTS
+        if self.model == "human25":
+            from robian_control.human_balance import human_controller, human_setup
+
+            self.core = human_controller(
+                human_setup(str(gp("human_setup").value)),
+                gp("gait_source").value,
+                float(gp("control_rate").value),
+                params=None if not gp("params_file").value else _load(gp("params_file").value),
+            )
+            inputs = HUMAN_INPUTS
+        else:
+            self.core = build_balance_controller(
+                gp("params_file").value or None,
+                gp("gait_source").value,
+                float(gp("control_rate").value),
+                float(gp("cutoff_hz").value),
+                gains,
+                bool(gp("zmp_enabled").value),
+                odometry=str(gp("odometry").value),
+                ankle_dcm=float(gp("ankle_dcm").value),
+                pelvis_attitude=float(gp("pelvis_attitude").value),
+                ref_follows_feet=bool(gp("ref_follows_feet").value),
+            )
         # the per-tick reaction, shared with the composed runner (robian_control.composed);
         # its /diagnostics are this node's, with the real-time monitor below
-        self.reaction = ZmpTick(self.core, diagnostics=False)
+        self.reaction = ZmpTick(self.core, diagnostics=False, inputs=inputs)
         # real time (issue 10): latency from the tick's first input to /rppp, a watchdog
         self.clock_mode, silence = rt.declare_realtime_parameters(self)
         self.latency = rt.LatencyMonitor.for_rate(float(gp("control_rate").value))
         self.watchdog = rt.InputWatchdog(silence)
         self._last_js = None
         self._subs = {}
-        for t in INPUTS:
+        for t in inputs:
             self._subs[t.name] = self.create_subscription(
                 t.msg_class,
                 t.name,
@@ -121,9 +153,11 @@ class ZmpControllerNode(Node):
         )
 
     def _advertise_when_inputs_exist(self) -> None:
-        if any(self.count_publishers(t.name) == 0 for t in INPUTS):
+        if any(self.count_publishers(t.name) == 0 for t in self.reaction.inputs):
             return
         outputs = OUTPUTS + ((contract.LEG_CORRECTION,) if self.core.legs is not None else ())
+        if self.model == "human25":  # no moving masses
+            outputs = tuple(t for t in outputs if t not in HUMAN_ABSENT)
         self.pubs = {
             t.name: create_contract_publisher(
                 self, rt.stream_topic(t, self.clock_mode), self._min_readers.get(t.name, 0)
@@ -146,6 +180,9 @@ class ZmpControllerNode(Node):
         """Safe command: the RPPP holds its last measured position, zero mass accelerations."""
         stamp = rt.hold_stamp(cv.time_to_ns(self._last_js.header.stamp), silence_s)
         frame = contract.FRAME_ODOM
+        if self.model == "human25":  # no RPPP: gait_player holds the legs
+            self._diagnostics(1, f"robot silent for {1e3 * silence_s:.1f} ms")
+            return
         rt.publish_now(
             self.pubs[contract.ZMP_MASS_ACCEL.name], cv.vector3_msg(stamp, frame, np.zeros(3))
         )

@@ -40,6 +40,9 @@ INPUTS = (
     contract.FOOT_CONTACT_RIGHT,
     contract.GSE_COMMAND,
 )
+#: human25's inputs: no GSE laws, since the manikin has no RPPP (no /rppp, no mass accelerations
+#: out either: only the ZMP estimates and the leg correction)
+HUMAN_INPUTS = INPUTS[:-1]
 #: Latency statistics go out on /diagnostics every this many controlled ticks.
 LATENCY_WINDOW_TICKS = 250
 
@@ -101,11 +104,13 @@ class ZmpTick:
     core: the BalanceController; diagnostics: add the latency /diagnostics every
     LATENCY_WINDOW_TICKS ticks (a node with its own real-time monitor passes False).
     Inputs of older ticks still incomplete when a newer tick completes are dropped and
-    counted (`dropped`).
+    counted (`dropped`). inputs: the topics a tick needs (HUMAN_INPUTS for human25's
+    human_balance.HumanBalanceController).
     """
 
-    def __init__(self, core: BalanceController, diagnostics: bool = True):
+    def __init__(self, core: BalanceController, diagnostics: bool = True, inputs=INPUTS):
         self.core = core
+        self.inputs = tuple(inputs)
         self.diagnostics = bool(diagnostics)
         self.pending: dict[int, dict[str, object]] = {}
         self.dropped = 0
@@ -125,7 +130,7 @@ class ZmpTick:
         t0 = time.time_ns() if received_ns is None else int(received_ns)
         slot = self.pending.setdefault(stamp, {"t0": t0})
         slot[topic] = msg
-        if len(slot) != len(INPUTS) + 1:
+        if len(slot) != len(self.inputs) + 1:
             return []
         del self.pending[stamp]
         if self.holding:  # a late tick of a silent robot: the node's hold stands
@@ -147,7 +152,12 @@ class ZmpTick:
             "left": cv.wrench_array(slot[contract.FOOT_CONTACT_LEFT.name]),
             "right": cv.wrench_array(slot[contract.FOOT_CONTACT_RIGHT.name]),
         }
-        _, gnames, gq, gqd, gqdd = cv.joint_trajectory_arrays(slot[contract.GSE_COMMAND.name])
+        gse = slot.get(contract.GSE_COMMAND.name)
+        if gse is None:  # human25: no RPPP
+            gnames, gq = (), np.zeros(0)
+            gqd = gqdd = gq
+        else:
+            _, gnames, gq, gqd, gqdd = cv.joint_trajectory_arrays(gse)
         out = self.core.update(
             stamp * 1e-9, js.name, np.asarray(js.position), imu_q, feet, gnames, gq, gqd, gqdd
         )
@@ -159,7 +169,10 @@ class ZmpTick:
             msgs.append((contract.ZMP.name, cv.point_msg(stamp, frame, out.zmp)))
         if out.zmp_filtered is not None:
             msgs.append((contract.ZMP_FILTERED.name, cv.point_msg(stamp, frame, out.zmp_filtered)))
-        msgs.append((contract.ZMP_MASS_ACCEL.name, cv.vector3_msg(stamp, frame, out.mass_accel)))
+        if gse is not None:
+            msgs.append(
+                (contract.ZMP_MASS_ACCEL.name, cv.vector3_msg(stamp, frame, out.mass_accel))
+            )
         if self.core.legs is not None:
             off = np.array([out.leg_offsets.get(n, 0.0) for n in contract.LEG_JOINTS])
             z = np.zeros(len(off))
@@ -169,14 +182,11 @@ class ZmpTick:
                     cv.joint_trajectory_msg(stamp, contract.LEG_JOINTS, off, z, z),
                 )
             )
-        msgs.append(
-            (
-                contract.RPPP_COMMAND.name,
-                cv.joint_trajectory_msg(
-                    stamp, out.rppp_names, out.rppp_q, out.rppp_qd, out.rppp_qdd
-                ),
+        if gse is not None:
+            rppp = cv.joint_trajectory_msg(
+                stamp, out.rppp_names, out.rppp_q, out.rppp_qd, out.rppp_qdd
             )
-        )
+            msgs.append((contract.RPPP_COMMAND.name, rppp))
         if not self.diagnostics:
             return msgs
         self.latency.append((time.time_ns() - slot["t0"]) * 1e-9)
