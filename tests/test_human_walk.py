@@ -146,3 +146,45 @@ def test_coupling_of_both_wrench_variants_is_printed(human_bag, variant):
     assert fit["paper_signs_hold"] == (fit["k1"]["k"] > 0 and fit["k2"]["k"] < 0)
     table = _robian("analyze", "coupling", str(human_bag), "--variant", variant).stdout
     assert "paper's signs (k1 > 0, k2 < 0):" in table
+
+
+def test_balanced_walk_runs_as_a_graph_and_composed_gives_its_bag(tmp_path):
+    # --setup balanced adds zmp_controller for human25 (its leg strategies on
+    # /zmp_controller/leg_correction, added by gait_player; no moving masses, so no /rppp):
+    # the DDS processes in lockstep and --composed give the same messages, bit for bit
+    from mcap.reader import make_reader
+
+    def messages(bag: Path) -> dict[str, list[tuple[int, bytes]]]:
+        out: dict[str, list[tuple[int, bytes]]] = {}
+        (f,) = bag.glob("*.mcap")
+        with open(f, "rb") as fh:
+            for _, ch, m in make_reader(fh).iter_messages(log_time_order=False):
+                out.setdefault(ch.topic, []).append((m.log_time, bytes(m.data)))
+        return out
+
+    bags = {}
+    for name, extra in (("dds", ()), ("composed", ("--composed",))):
+        bags[name] = tmp_path / name
+        proc = _robian(
+            "walk", "--scenario", "human", "--setup", "balanced", "--duration", "0.3",
+            "--out", str(bags[name]), *extra,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr[-2000:]
+    a, b = messages(bags["dds"]), messages(bags["composed"])
+    a.pop(contract.DIAGNOSTICS.name), b.pop(contract.DIAGNOSTICS.name)
+    assert set(a) == set(b)
+    assert contract.LEG_CORRECTION.name in a and contract.ZMP_FILTERED.name in a
+    assert contract.RPPP_COMMAND.name not in a and contract.ZMP_MASS_ACCEL.name not in a
+    for t in sorted(a):
+        assert a[t] == b[t], f"{t}: {len(a[t])} (DDS) vs {len(b[t])} (composed) messages differ"
+    assert len(a[contract.LEG_CORRECTION.name]) == round(0.3 * 500) + 1
+    # the correction is live: the foot roll compensation and the ankle strategy act
+    from robian_msgs_py.decoded import read_decoded
+
+    corr = read_decoded(bags["dds"], {contract.LEG_CORRECTION.name})[contract.LEG_CORRECTION.name]
+    last = corr[-1].points[0].positions
+    assert np.any(np.abs(np.asarray(last)) > 1e-4)
+    with pytest.raises(AssertionError):  # the setup needs the human scenario
+        proc = _robian("walk", "--setup", "balanced", "--duration", "0.1", "--out",
+                       str(tmp_path / "bad"))  # fmt: skip
+        assert proc.returncode == 0

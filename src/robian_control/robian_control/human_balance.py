@@ -276,6 +276,7 @@ class HumanBalanceController:
         self.feet = (
             FootRollCompensation(kinematics, setup.foot_roll) if setup.foot_roll > 0 else None
         )
+        self._last = None  # the output of the last tick with the feet loaded
 
     # what ZmpTick and zmp_controller read of a BalanceController
     @property
@@ -303,9 +304,17 @@ class HumanBalanceController:
         """One tick at t [s] (BalanceController.update's arguments; no GSE laws): its
         BalanceOutput, leg_offsets including the foot roll compensation [rad]."""
         empty = np.zeros(0)
+        total = sum(max(0.0, float(foot_wrenches[s][2])) for s in contract.SIDES)
+        if total < FOOT_LOADED_N and self._last is not None:
+            # Both feet (nearly) unloaded: a landing foot's bounce, a few ms. The planned-
+            # foothold odometry has no foot to stand on then (the pelvis estimate jumped to
+            # the origin, a DCM error of metres that the CoM velocity filter kept for
+            # ~0.1 s), so the last loaded tick's answer stands and the estimator skips it.
+            return self._last
         out = self.inner.update(
             t, joint_names, q, imu_quat_wxyz, foot_wrenches, (), empty, empty, empty
         )
+        self._last = out
         if self.feet is not None:
             load = {s: float(foot_wrenches[s][2]) for s in contract.SIDES}
             for name, off in self.feet.offsets(joint_names, q, imu_quat_wxyz, load).items():

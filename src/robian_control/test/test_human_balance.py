@@ -64,3 +64,59 @@ def test_balanced_setup_outlasts_the_ankle_dcm_strategy_alone():
     bal = run_human_walk("retargeted", duration=3.6, setup=BALANCED)
     assert bal.fell_at_s is None, f"fell at {bal.fell_at_s} s"
     assert bal.distance_m > 0.2
+
+
+def test_upper_swing_is_a_pure_function_of_time():
+    from robian_control.human_balance import UpperSwing
+    from robian_sim.gait import load_gait
+
+    gait = load_gait("normative")
+    swing = UpperSwing.for_gait(0.5, gait)
+    names = list(gait.joint_names)
+    idx = [names.index(n) for n in contract.UPPER_JOINTS]
+
+    def laws(t):
+        q, qd, qdd = (np.asarray(a)[idx] for a in gait.evaluate(t))
+        return q, qd, qdd
+
+    t1, t2 = swing.t_from + 0.3, swing.t_from + 0.7
+    late = swing.apply(t2, *laws(t2))
+    swing.apply(t1, *laws(t1))  # asked in another order: the same answer
+    again = swing.apply(t2, *laws(t2))
+    for a, b in zip(late, again, strict=True):
+        assert np.array_equal(a, b)
+    q, qd, qdd = laws(t2)
+    assert np.allclose(late[0], swing.q0 + 0.5 * (q - swing.q0))
+    assert np.allclose(late[1], 0.5 * qd) and np.allclose(late[2], 0.5 * qdd)
+    # continuous at the launching stage's start; the human laws before it
+    assert np.allclose(swing.q0, laws(swing.t_from)[0])
+    before = laws(swing.t_from - 0.1)
+    assert swing.apply(swing.t_from - 0.1, *before)[0] is before[0]
+
+
+def test_human_controller_adds_foot_roll_and_holds_through_a_bounce():
+    # zmp_controller's core for human25: the leg strategies of the setup plus the foot roll
+    # compensation in one leg correction; with both feet unloaded (a landing's rebound) the
+    # last loaded tick's answer stands instead of an estimate from no foot at all
+    from robian_control.human_balance import human_controller
+
+    core = human_controller(BALANCED)
+    assert core.legs.ankle_dcm == BALANCED.ankle_dcm and not core.enabled
+    names = contract.LEG_JOINTS
+    q = core.inner.pattern.legs(0.0)
+    quat = _tilted(math.radians(-2.0))
+    half = np.array([0.0, 0.0, 122.6, 0.0, 0.0, 0.0])
+    feet = {"left": half, "right": half}
+    out = core.update(0.0, names, q, quat, feet)
+    assert out.zmp is not None
+    # the sole rolls with the pelvis: each loaded ankle gets half the foot-roll share of it
+    # on top of the leg strategies' roll (the pelvis attitude acts on the hips only)
+    roll = core.feet.offsets(names, q, quat, {"left": 122.6, "right": 122.6})
+    assert roll["left_ankle_roll"] == pytest.approx(BALANCED.foot_roll * 0.5 * math.radians(-2))
+    inner_only = out.leg_offsets["left_ankle_roll"] - roll["left_ankle_roll"]
+    assert abs(inner_only) < abs(roll["left_ankle_roll"])  # the DCM share: ~0 at rest
+    assert out.leg_offsets["left_hip_roll"] != 0.0  # pelvis attitude
+    air = {"left": np.zeros(6), "right": np.zeros(6)}
+    assert core.update(0.002, names, q, quat, air) is out
+    again = core.update(0.004, names, q, quat, feet)
+    assert again is not out and again.leg_offsets.keys() == out.leg_offsets.keys()

@@ -37,6 +37,12 @@ N_POINTS = 101
 #: which is 0.027 BW for a 75 kg subject; the same fraction of the robot's weight
 #: keeps the stance onsets comparable across a 3x difference in mass.
 SIM_THRESHOLD_BW = 0.027
+#: [s] Gaps of the simulated contact up to this long are bounces within one stance, not a
+#: new stance: the manikin's feet land on contact springs (solref) and, landing early on
+#: the sprung toe, rebound for 2-20 ms (measured: /foot_contact of the balanced walk)
+#: before they settle; a real step's swing lasts about 0.4 s (40 % of the gait cycle,
+#: Perry & Burnfield 2010, ch. 1), so nothing near it is merged. The plates are not merged.
+SIM_BOUNCE_S = 0.03
 #: The weight-acceptance peak is looked for in the first half of stance, the
 #: push-off peak in the second (they sit near 25 % and 75 % of stance in adult
 #: walking, Perry & Burnfield 2010, ch. 19; Winter 2009, ch. 4).
@@ -58,14 +64,20 @@ class GrfError(ValueError):
 # Core: stances, normalisation, peaks, comparison
 # --------------------------------------------------------------------------
 def stance_segments(
-    t: np.ndarray, f: np.ndarray, threshold: float, min_duration: float = MIN_CONTACT_S
+    t: np.ndarray,
+    f: np.ndarray,
+    threshold: float,
+    min_duration: float = MIN_CONTACT_S,
+    merge_gap: float = 0.0,
 ) -> list[tuple[int, int]]:
     """Complete contact spans (i0, i1), inclusive sample indices, of a vertical force.
 
     t: (N,) increasing times [s]; f: (N,) vertical force (any unit); threshold:
     contact above it (same unit); min_duration: shortest accepted span [s]
-    (shorter ones are flickers). A span touching the first or the last sample is
-    not complete (its onset or end is not in the series) and is left out.
+    (shorter ones are flickers); merge_gap: spans separated by at most this long [s]
+    (from the last sample above the threshold to the next one above it) are one span
+    (bounces, SIM_BOUNCE_S; 0: none merged). A span touching the first or the last sample
+    is not complete (its onset or end is not in the series) and is left out.
     """
     t = np.asarray(t, dtype=float)
     f = np.asarray(f, dtype=float)
@@ -78,6 +90,10 @@ def stance_segments(
     on = f > threshold
     d = np.diff(np.concatenate([[0], on.astype(int), [0]]))
     starts, ends = np.where(d == 1)[0], np.where(d == -1)[0] - 1
+    if merge_gap > 0 and len(starts) > 1:
+        keep = t[starts[1:]] - t[ends[:-1]] > merge_gap  # gap before span k+1 is real
+        starts = np.concatenate([starts[:1], starts[1:][keep]])
+        ends = np.concatenate([ends[:-1][keep], ends[-1:]])
     out = []
     for a, b in zip(starts, ends, strict=True):
         if a == 0 or b == len(f) - 1:
@@ -173,14 +189,16 @@ def stances_of(
     threshold_bw: float,
     source: str = "",
     until: float | None = None,
+    merge_gap: float = 0.0,
 ) -> list[Stance]:
     """Complete stances of one foot's vertical force in body weights.
 
     t [s]; f_bw: vertical ground reaction [BW]; threshold_bw: contact threshold
-    [BW]; until: drop stances ending after this time [s] (a fall), None: keep all.
+    [BW]; until: drop stances ending after this time [s] (a fall), None: keep all;
+    merge_gap: bounces up to this long [s] stay within a stance (stance_segments).
     """
     out = []
-    for a, b in stance_segments(t, f_bw, threshold_bw):
+    for a, b in stance_segments(t, f_bw, threshold_bw, merge_gap=merge_gap):
         if until is not None and t[b] > until:
             continue
         seg = slice(a, b + 1)
@@ -461,7 +479,9 @@ def simulated_grf(bag: str | Path) -> SimulatedGrf:
     fell = fall_time(t, pos, quat)
     stances = []
     for s in sites:
-        stances += stances_of(t, vertical[s], s, SIM_THRESHOLD_BW, "simulation", until=fell)
+        stances += stances_of(
+            t, vertical[s], s, SIM_THRESHOLD_BW, "simulation", until=fell, merge_gap=SIM_BOUNCE_S
+        )
     return SimulatedGrf(kind, t, vertical, weight, fell, sorted(stances, key=lambda s: s.t0))
 
 

@@ -76,6 +76,19 @@ def test_spans_touching_the_ends_and_flickers_are_not_stances():
     assert grf.stance_segments(t, f, 0.05) == [(60, 89)]
 
 
+def test_bounces_within_the_merge_gap_stay_one_stance():
+    t = np.arange(0.0, 2.0, 0.002)
+    f = np.zeros_like(t)
+    f[100:400] = 1.0  # a stance 0.2-0.8 s ...
+    f[160:165] = 0.0  # ... with a 10 ms rebound after the landing
+    f[600:700] = 1.0  # a separate contact after a 0.4 s swing
+    assert grf.stance_segments(t, f, 0.05) == [(100, 159), (165, 399), (600, 699)]
+    merged = grf.stance_segments(t, f, 0.05, merge_gap=grf.SIM_BOUNCE_S)
+    assert merged == [(100, 399), (600, 699)]
+    # the swing is never a bounce
+    assert grf.stance_segments(t, f, 0.05, merge_gap=0.3) == merged
+
+
 def test_bad_series_are_rejected_with_the_reason():
     t = np.linspace(0, 1, 10)
     with pytest.raises(grf.GrfError, match="non-finite"):
