@@ -184,7 +184,10 @@ def test_balanced_walk_runs_as_a_graph_and_composed_gives_its_bag(tmp_path):
     corr = read_decoded(bags["dds"], {contract.LEG_CORRECTION.name})[contract.LEG_CORRECTION.name]
     last = corr[-1].points[0].positions
     assert np.any(np.abs(np.asarray(last)) > 1e-4)
-    with pytest.raises(AssertionError):  # the setup needs the human scenario
-        proc = _robian("walk", "--setup", "balanced", "--duration", "0.1", "--out",
-                       str(tmp_path / "bad"))  # fmt: skip
-        assert proc.returncode == 0
+    from robian_control.cli_walk import parse_args
+    from robian_msgs_py.cli.common import CliError
+
+    for bad in (["--setup", "balanced"], ["--scenario", "human", "--pattern", "human",
+                                           "--setup", "balanced"]):  # fmt: skip
+        with pytest.raises(CliError, match="--setup balanced is for --scenario human"):
+            parse_args(bad)

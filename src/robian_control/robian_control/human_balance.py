@@ -31,6 +31,25 @@ stepping (LegStrategyGains.step_dcm 0.5-1.5: 2.8-4.6 s, the steps walk off sidew
 swing_world (3.3-3.6 s), stiffer ankle gains (3: 4.5 s, 5: 2.9 s), foot pitch compensation
 (5.0 s), the heel rise about human25's toe joint (2.8 s at ankle DCM 1.5 alone) and shorter
 steps (0.20 m: 3.4 s; 0.22 m: 6.1 s).
+
+In the node graph (`robian walk --scenario human --setup balanced`: zmp_controller runs
+HumanBalanceController, gait_player human_player; human_walk runs the same reactions through
+robian_control.composed) the balanced walk falls at 5.96 s, forward, in the stopping stage
+(1.40 m). Why: the CoM enters the last single support (4.92-5.4 s) 3-5 cm ahead of the plan,
+the ankle strategy saturates there (dcm_clip 0.05 m: 18 N m, the ZMP 3.5 cm ahead of the sole
+centre), and after the closing step the CoM goes on at about 0.2 m/s and passes the toes at
+~5.85 s. Along the walk the leading foot lands ~0.14 s early (the (3, 5) swing is 7 mm up
+then) and rebounds for 2-20 ms; the trailing foot leaves ~0.2 s early and touches again.
+Gains changed by 15-20 % fall between 4.5 and 6.2 s (median 5.7 s); step width 0.13 m stands
+the whole schedule, but 0.125 and 0.135 m fall at 5.6 and 5.2 s: a spike, not kept.
+Tried in the graph and not kept (each against BALANCED's 6.16 s before the hold of
+HumanBalanceController): anchored odometry (4.8 s; with the references following the feet
+5.5 s), dcm_clip 0.08 / 0.1 m (5.9 / 4.2 s), human_plan (5.5 s), robian16's late-landing
+swing (3, 3) / 0.075 m (6.2 s, but 3.7-6.3 s around it, median 4.6 s), double support 0.25
+(5.8 s), zmp_roll 0 / 0.03 m (4.5 / 6.4 s), swing_forward_share 1 (4.1 s), capture-point
+stepping in x only (landing shift = 0.5-2 x the forward DCM error, up to 0.05-0.1 m: from the
+stopping stage on 6.1-6.4 s, median of the gain scan 5.6 s; from the first step 2.8 s), and a
+hip strategy (the loaded hips pitch against the forward DCM error, 0.5-2 rad/m: 5.5-3.3 s).
 """
 
 from __future__ import annotations
@@ -80,11 +99,13 @@ class HumanWalkSetup:
         return bool(self.human_plan or self.walk or self.options)
 
 
-#: The measured setup (robian_control.human_walk --setup balanced): the manikin walks 0.92 m
-#: and falls at 4.96 s (ankle DCM alone: 0.10 m, 3.41 s, sideways), in the last cycle. The
-#: outcome is sensitive: single gains changed by 10-20 % fall between 3.6 and 6.2 s (median
-#: 5.6 s, up to 1.4 m; foot_roll 0.6: 3.6 s), and the late falls are forward in the stopping
-#: stage (the CoM runs 5-6 cm ahead of the plan and the stance foot tips onto its forefoot).
+#: The measured setup (robian walk --scenario human --setup balanced, or
+#: robian_control.human_walk --pattern retargeted --setup balanced): the manikin walks 1.40 m
+#: and falls at 5.96 s, forward, in the stopping stage (ankle DCM alone: 3.41 s, sideways;
+#: the old one-process loop, with the foot load from the contact normals, fell at 4.96 s).
+#: The outcome is sensitive: single gains changed by 15-20 % fall between 4.5 and 6.2 s
+#: (median 5.7 s), the late falls forward (the CoM runs 5-10 cm ahead of the plan and the
+#: stance foot tips onto its forefoot).
 BALANCED = HumanWalkSetup(
     ankle_dcm=1.5,
     legs={"pelvis_attitude": 0.8},
