@@ -434,8 +434,9 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     print(
         f"robian walk: {args.scenario} ({args.pattern}"
         + (f", setup {args.setup}" if args.setup else "")
-        + f", ZMP {'off' if args.no_zmp else 'on'}, "
-        f"{args.clock}, robot {args.robot}), {total:.2f} s -> {out}",
+        # human25 has no moving masses: no ZMP control to report
+        + (f", ZMP {'off' if args.no_zmp else 'on'}" if args.scenario == "robian" else "")
+        + f", {args.clock}, robot {args.robot}), {total:.2f} s -> {out}",
         file=sys.stderr,
     )
     if args.composed:  # the same reactions and bag, no processes (robian_control.composed)
