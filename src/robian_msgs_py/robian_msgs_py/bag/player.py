@@ -55,7 +55,9 @@ class PlayOptions:
     trigger: list[str] | None = None
     timeout: float = contract.LOCKSTEP_TIMEOUT_S
     wait_matched: int = 0
-    match_timeout: float = 10.0
+    # as sim_node's start_timeout: a replayed robot waits for controllers that may take
+    # seconds to start on a loaded machine (gait_player plans its pattern first)
+    match_timeout: float = 30.0
 
 
 def parse_remaps(items: list[str]) -> dict[str, str]:
@@ -80,6 +82,8 @@ class Player:
             raise ValueError(f"rate must be in [0.01, 100], got {opts.rate}")
         if opts.clock_hz is not None and not 0.1 <= opts.clock_hz <= 10000.0:
             raise ValueError(f"clock rate must be in [0.1, 10000] Hz, got {opts.clock_hz}")
+        if not 0.1 <= opts.match_timeout <= 3600.0:
+            raise ValueError(f"match timeout must be in [0.1, 3600] s, got {opts.match_timeout}")
         if opts.lockstep and not opts.wait_for:
             raise ValueError("--lockstep needs --wait-for TOPIC ... (the outputs to wait for)")
         self.opts = opts
@@ -276,6 +280,7 @@ def run(args) -> int:
             trigger=args.trigger,
             timeout=args.timeout if args.timeout is not None else contract.LOCKSTEP_TIMEOUT_S,
             wait_matched=args.wait_matched,
+            match_timeout=args.match_timeout,
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None

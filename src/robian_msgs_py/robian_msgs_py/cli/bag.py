@@ -177,6 +177,8 @@ def main(argv: list[str], prog: str) -> int:
                     help="lockstep: wait only after ticks with one of these topics")  # fmt: skip
     pl.add_argument("--wait-matched", type=int, default=0, metavar="N",
                     help="wait until each publisher has N matched subscriptions")  # fmt: skip
+    pl.add_argument("--match-timeout", type=float, default=30.0, metavar="S",
+                    help="seconds to wait for those matches (default 30)")  # fmt: skip
     args = p.parse_args(argv)
     if args.cmd is None:
         p.print_help()
