@@ -139,16 +139,16 @@ def test_composed_human_walk_equals_the_dds_graphs(tmp_path):
         assert a[t] == b[t], f"{t}: {len(a[t])} (DDS) vs {len(b[t])} (composed) messages differ"
 
 
-def test_events_executor_graph_gives_the_same_bag(bags, tmp_path):
-    """ROBIAN_EXECUTOR=events (rclpy's EventsExecutor in sim_node, gait_player and
-    zmp_controller; the recorder keeps its loss check): the same bag, sequence numbers
+def test_single_threaded_executor_graph_gives_the_same_bag(bags, tmp_path):
+    """ROBIAN_EXECUTOR=single (rclpy's SingleThreadedExecutor in sim_node, gait_player and
+    zmp_controller instead of the default EventsExecutor): the same bag, sequence numbers
     included, as the composed run."""
-    events = tmp_path / "events"
-    _walk(events, env={"ROBIAN_EXECUTOR": "events"})
+    events = tmp_path / "single"
+    _walk(events, env={"ROBIAN_EXECUTOR": "single"})
     _, composed = bags
     (a, _), (b, _) = _messages(events), _messages(composed)
     topics = set(a) - EXCLUDED
     assert topics == set(b) - EXCLUDED
     assert len(a[contract.JOINT_STATES.name]) == round(DURATION * contract.CONTROL_RATE_HZ) + 1
     for t in sorted(topics):
-        assert a[t] == b[t], f"{t}: the EventsExecutor graph's bag differs"
+        assert a[t] == b[t], f"{t}: the SingleThreadedExecutor graph's bag differs"

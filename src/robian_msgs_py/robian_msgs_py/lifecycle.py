@@ -16,19 +16,22 @@ from collections.abc import Callable, Iterable
 from robian_msgs_py.publishing import flush
 
 #: The environment variable that picks the nodes' rclpy executor (bench/README.md):
-#: "single" (the default) or "events" (rclpy.experimental.EventsExecutor).
+#: "events" (the default: rclpy.experimental.EventsExecutor) or "single"
+#: (rclpy's SingleThreadedExecutor, the fallback).
 EXECUTOR_ENV = "ROBIAN_EXECUTOR"
 EXECUTORS = ("single", "events")
 
 
 def executor_kind() -> str:
-    """The executor the node processes use: $ROBIAN_EXECUTOR, "single" when unset.
+    """The executor the node processes use: $ROBIAN_EXECUTOR, "events" when unset.
 
     "events" is rclpy's EventsExecutor (DESIGN 8: about 1.5x the lockstep cycles of the
-    SingleThreadedExecutor), which cannot give callbacks the message info: the nodes then
-    take each input's latency from the callback's entry instead of DDS's reception time.
+    SingleThreadedExecutor; measured here 1.4-3x the lockstep walk's real-time factor),
+    which cannot give callbacks the message info: the nodes then take each input's
+    latency from the callback's entry instead of DDS's reception time. "single" is the
+    SingleThreadedExecutor with the message info.
     """
-    kind = os.environ.get(EXECUTOR_ENV, "") or "single"
+    kind = os.environ.get(EXECUTOR_ENV, "") or "events"
     if kind not in EXECUTORS:
         raise ValueError(f"${EXECUTOR_ENV} = {kind!r}; allowed: {', '.join(EXECUTORS)}")
     return kind
