@@ -166,7 +166,9 @@ def contact_grid_simulation(
         for g in olds:
             spec.delete(g)
         for i, x in enumerate(np.linspace(min(xs), max(xs), rows)):
-            toe = bool(x > toe_off[0])
+            # rows ahead of the toe joint on the toe body, if the builder's grid has any
+            # there (robian16's sole plate since b0f0d5e has all its points on the foot)
+            toe = bool(x > toe_off[0]) and True in props
             body = toes if toe else foot
             size, z, solref, solimp, friction = props[toe]
             for k, y in enumerate(np.linspace(min(ys), max(ys), cols)):
