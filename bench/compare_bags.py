@@ -6,7 +6,7 @@
 payload only (its log time is wall clock before the first /clock). Exit 0 when identical,
 1 with the first differences otherwise. For speed work: every optimisation must leave the
 walk's bag unchanged. --ignore-seq: leave out the sequence numbers (a recorder without
-message info, --loss-check off under ROBIAN_EXECUTOR=events, stores 0).
+message info, `recorder --loss-check off`, stores 0).
 """
 
 from __future__ import annotations
