@@ -421,7 +421,6 @@ class BalanceController:
         """Leg joint offsets [rad]: stance-ankle strategy, world-frame swing foot, step shift."""
         g = self.legs
         out: dict[str, float] = {}
-        plan_q = self.pattern.legs(t)
         total = sum(weights.values())
         swing = self.pattern.swing(t)
         # Ankle strategy: a torque M g k e at the loaded ankles shifts the ZMP by k e
@@ -503,6 +502,7 @@ class BalanceController:
                 )[0]
                 i0 = 0 if side == "left" else 6
                 ramp = min(1.0, (t - t_lift) / g.swing_ramp)
+                plan_q = self.pattern.legs(t)  # only here: a spline evaluation
                 off = ramp * (qs - plan_q[i0 : i0 + 6])
                 self._swing_hold[side] = (t_land, off)
                 for k, suf in enumerate(LEG_SUFFIXES):
