@@ -197,6 +197,14 @@ def run_composed(
     simtick = SimTick(sim, gait, length, stop_after_fall, clock_mode="lockstep")
     recorder = BagRecorder(out) if out is not None else None
     bus = Bus(recorder)
+    # gait_player and zmp_controller each plan the retargeted pattern from the gait (3-6 s
+    # of CPU each on this machine): the same deterministic plan, so plan it once here and
+    # hand it to both, as for a caller's leg_laws
+    shared_plan = leg_laws is None and pattern == "retargeted"
+    if shared_plan:
+        from robian_control.zmp_tick import _pattern
+
+        leg_laws = _pattern(gait_source)
 
     zmp = gse = None
     if model == "robian16":
@@ -225,10 +233,14 @@ def run_composed(
         )
         zmp = ZmpTick(core)
     player = GaitPlayerTick(
-        model, pattern, gait_source, leg_correction=zmp is not None and zmp.core.legs is not None
+        model,
+        "human" if shared_plan else pattern,  # "human": no plan of its own
+        gait_source,
+        leg_correction=zmp is not None and zmp.core.legs is not None,
     )
     if leg_laws is not None:
         player.player.leg_laws = leg_laws
+        player.player.pattern = pattern
     bus.subscribe(contract.JOINT_STATES.name, player.on_state)
     if player.leg_correction:
         bus.subscribe(contract.LEG_CORRECTION.name, player.on_correction)
