@@ -44,9 +44,11 @@ def compare(a: Path, b: Path, ignore_seq: bool = False) -> list[str]:
         xa, xb = ma[topic], mb[topic]
         if len(xa) != len(xb):
             problems.append(f"{topic}: {len(xa)} vs {len(xb)} messages")
-        for i, (u, v) in enumerate(zip(xa, xb)):
+        for i, (u, v) in enumerate(zip(xa, xb, strict=False)):  # counts checked above
             if u != v:
-                what = [n for n, p, q in zip(("log time", "bytes", "seq"), u, v) if p != q]
+                what = [
+                    n for n, p, q in zip(("log time", "bytes", "seq"), u, v, strict=True) if p != q
+                ]
                 problems.append(f"{topic}: message {i} differs in {', '.join(what)}")
                 break
     return problems

@@ -81,8 +81,9 @@ def main(argv: list[str]) -> int:
             return False
 
         with tempfile.TemporaryDirectory() as tmp:
-            run = run_composed(Path(tmp) / "bag" if bag else None, duration=duration,
-                               on_tick=on_tick)
+            run = run_composed(
+                Path(tmp) / "bag" if bag else None, duration=duration, on_tick=on_tick
+            )
         cpu = time.process_time_ns() - start[0]
         ticks = max(1, run.ticks)
         row = {k: v / ticks / 1e3 for k, v in COST.items()}
@@ -90,8 +91,10 @@ def main(argv: list[str]) -> int:
         row["CPU RTF"] = run.sim_s / (cpu * 1e-9)
         row["wall RTF"] = run.real_time_factor
         runs.append(row)
-    print(f"composed robian walk, {run.sim_s:.2f} s simulated, {run.ticks} ticks, "
-          f"bag {'on' if bag else 'off'}, median of {repeat}")
+    print(
+        f"composed robian walk, {run.sim_s:.2f} s simulated, {run.ticks} ticks, "
+        f"bag {'on' if bag else 'off'}, median of {repeat}"
+    )
     for k in runs[0]:
         v = statistics.median(r[k] for r in runs)
         unit = "" if "RTF" in k else " us/tick"
