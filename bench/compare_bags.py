@@ -6,7 +6,7 @@
 payload only (its log time is wall clock before the first /clock). Exit 0 when identical,
 1 with the first differences otherwise. For speed work: every optimisation must leave the
 walk's bag unchanged. --ignore-seq: leave out the sequence numbers (a recorder without
-message info, --loss-check off under ROBIAN_EXECUTOR=events, stores 0).
+message info, `recorder --loss-check off`, stores 0).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ def compare(a: Path, b: Path, ignore_seq: bool = False) -> list[str]:
         xa, xb = ma[topic], mb[topic]
         if len(xa) != len(xb):
             problems.append(f"{topic}: {len(xa)} vs {len(xb)} messages")
-        for i, (u, v) in enumerate(zip(xa, xb, strict=False)):
+        for i, (u, v) in enumerate(zip(xa, xb, strict=False)):  # counts checked above
             if u != v:
                 what = [
                     n for n, p, q in zip(("log time", "bytes", "seq"), u, v, strict=True) if p != q

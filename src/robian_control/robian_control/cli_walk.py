@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import threading
 import time
@@ -423,6 +424,15 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     out = args.out or _default_out(args.scenario)
     if out.exists():
         raise CliError(f"output directory {str(out)!r} exists already")
+    env = dict(os.environ)
+    if args.clock == "realtime":
+        # the EventsExecutor (lockstep's default: faster) gives callbacks no message info,
+        # so the controllers' latency would leave out the executor queue's wait: in real
+        # time, where the latency is the figure, the node processes take the
+        # SingleThreadedExecutor unless $ROBIAN_EXECUTOR says otherwise
+        from robian_msgs_py.lifecycle import EXECUTOR_ENV
+
+        env.setdefault(EXECUTOR_ENV, "single")
     try:
         graph = build_graph(args, out)
     except LaunchError as exc:
@@ -452,7 +462,7 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
     status = 1
     try:
         for name, cmd in graph:
-            procs[name] = NodeProcess(name, cmd, logs / f"{name}.log")
+            procs[name] = NodeProcess(name, cmd, logs / f"{name}.log", env=env)
         progress.start()
         status = wait_for_robot(args, robot, procs, progress)
         wall = time.perf_counter() - wall0

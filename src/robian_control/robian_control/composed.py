@@ -204,6 +204,15 @@ def run_composed(
     simtick = SimTick(sim, gait, length, stop_after_fall, clock_mode="lockstep")
     recorder = BagRecorder(out) if out is not None else None
     bus = Bus(recorder)
+    # gait_player and zmp_controller each plan the retargeted pattern from the gait (3-6 s
+    # of CPU each on this machine): the same deterministic plan, so plan it once here and
+    # hand it to both, as for a caller's leg_laws
+    # (a human setup plans its own pattern: human_balance.human_leg_laws)
+    shared_plan = leg_laws is None and pattern == "retargeted" and human_setup is None
+    if shared_plan:
+        from robian_control.zmp_tick import _pattern
+
+        leg_laws = _pattern(gait_source)
 
     zmp = gse = None
     if model == "robian16":
@@ -241,7 +250,8 @@ def run_composed(
         zmp = ZmpTick(core, inputs=HUMAN_INPUTS)
     player = GaitPlayerTick(
         model,
-        "human" if gse is None and zmp is not None else pattern,  # human setup: replaced
+        # "human": no plan of its own (the shared plan, or the human setup's player, replaces it)
+        "human" if shared_plan or (gse is None and zmp is not None) else pattern,
         gait_source,
         leg_correction=zmp is not None and zmp.core.legs is not None,
     )
@@ -249,6 +259,7 @@ def run_composed(
         player.player = hb.human_player(setup, gait_source, leg_laws=laws)
     elif leg_laws is not None:
         player.player.leg_laws = leg_laws
+        player.player.pattern = pattern
     bus.subscribe(contract.JOINT_STATES.name, player.on_state)
     if player.leg_correction:
         bus.subscribe(contract.LEG_CORRECTION.name, player.on_correction)
