@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -248,7 +249,10 @@ def test_bad_robot_fails_precisely(faults):
     got = failed(report)
     assert set(got) == set(want), f"{faults}: {got}"
     for name, piece in want.items():
-        assert piece in got[name], f"{name}: {got[name]!r} lacks {piece!r}"
+        # " by <node>" is inserted when discovery already knows the publisher's node,
+        # which on a busy machine it sometimes does not yet (conformance._by)
+        text = re.sub(r" by [\w/]+,", ",", got[name])
+        assert piece in text, f"{name}: {got[name]!r} lacks {piece!r}"
     assert not report.passed
     with pytest.raises(AssertionError, match="does not conform"):
         assert_conforms(report)
