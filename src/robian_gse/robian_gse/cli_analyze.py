@@ -17,7 +17,7 @@ import numpy as np
 from robian_gse.coupling import CouplingResult, coupling_by_stage
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
-from robian_msgs_py.cli.common import CliError, parser
+from robian_msgs_py.cli.common import CliError, dispatch, parser
 from robian_msgs_py.decoded import read_decoded
 
 VARIANTS = {"embedded": contract.TORSO_WRENCH.name, "inwalk": contract.TORSO_WRENCH_IN_WALK.name}
@@ -134,9 +134,4 @@ def main(argv: list[str], prog: str = "robian analyze") -> int:
     from robian_sim.cli_grf import main as _grf  # vertical GRF vs force plates (issue 6)
 
     analyses = {"coupling": _coupling, "equivalence": _equivalence, "grf": _grf}
-    if not argv or argv[0] in ("-h", "--help"):
-        print(f"usage: {prog} {{{','.join(analyses)}}} BAG [options]")
-        return 0 if argv else 1
-    if argv[0] not in analyses:
-        raise CliError(f"unknown analysis {argv[0]!r}; choose from {', '.join(analyses)}")
-    return analyses[argv[0]](argv[1:], f"{prog} {argv[0]}")
+    return dispatch(argv, prog, analyses, what="analysis")

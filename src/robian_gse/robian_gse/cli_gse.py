@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 from robian_msgs_py import contract
-from robian_msgs_py.cli.common import CliError, parser
+from robian_msgs_py.cli.common import CliError, dispatch, parser
 from robian_msgs_py.launch import LaunchError, NodeProcess, find_executable, ros_args
 
 #: How long [s] gse_node and the recorder get to exit after "done" before being stopped.
@@ -252,10 +252,4 @@ def _replay(argv: list[str], prog: str) -> int:
 
 def main(argv: list[str], prog: str = "robian gse") -> int:
     """Dispatch `robian gse <command> ...` (only `replay` for now)."""
-    commands = {"replay": _replay}
-    if not argv or argv[0] in ("-h", "--help"):
-        print(f"usage: {prog} {{{','.join(commands)}}} BAG [options]")
-        return 0 if argv else 1
-    if argv[0] not in commands:
-        raise CliError(f"unknown command {argv[0]!r}; choose from {', '.join(commands)}")
-    return commands[argv[0]](argv[1:], f"{prog} {argv[0]}")
+    return dispatch(argv, prog, {"replay": _replay})

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable, Mapping
 
 
 class CliError(Exception):
@@ -25,3 +26,20 @@ def parser(prog: str, description: str) -> ArgumentParser:
 def warn(message: str) -> None:
     """A one-line warning on stderr."""
     print(message, file=sys.stderr)
+
+
+def dispatch(
+    argv: list[str],
+    prog: str,
+    commands: Mapping[str, Callable[[list[str], str], int]],
+    what: str = "command",
+) -> int:
+    """Run the sub-verb argv[0] of `prog` (`robian gse replay ...`): commands[name](rest,
+    "prog name"). No argument prints the usage and returns 1, -h/--help prints it and
+    returns 0; an unknown name is a CliError that names the choices."""
+    if not argv or argv[0] in ("-h", "--help"):
+        print(f"usage: {prog} {{{','.join(commands)}}} BAG [options]")
+        return 0 if argv else 1
+    if argv[0] not in commands:
+        raise CliError(f"unknown {what} {argv[0]!r}; choose from {', '.join(commands)}")
+    return commands[argv[0]](argv[1:], f"{prog} {argv[0]}")
