@@ -18,13 +18,12 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-from collections import defaultdict
 from pathlib import Path
 
 import pytest
-from mcap.reader import make_reader
 
 from robian_msgs_py import contract as c
+from robian_msgs_py.testing import mcap_payloads
 
 REPO = Path(__file__).resolve().parents[1]
 ROBIAN = REPO / ".venv" / "bin" / "robian"
@@ -51,15 +50,6 @@ def _walk(out: Path, *args: str) -> subprocess.CompletedProcess:
     return proc
 
 
-def _payloads(bag: Path) -> dict[str, list[bytes]]:
-    out: dict[str, list[bytes]] = defaultdict(list)
-    (mcap_file,) = bag.glob("*.mcap")
-    with open(mcap_file, "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages(log_time_order=True):
-            out[channel.topic].append(bytes(message.data))
-    return out
-
-
 def _assert_same_controller_outputs(live: dict, other: dict, what: str) -> None:
     for t in CONTROLLER_OUTPUTS:
         assert len(live[t]) >= TICKS - 1, f"live run: {t} has {len(live[t])} of {TICKS}"
@@ -78,7 +68,7 @@ def live(tmp_path_factory):
     bag = tmp_path_factory.mktemp("odom_free") / "live"
     proc = _walk(bag)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    payloads = _payloads(bag)
+    payloads = mcap_payloads(bag)
     assert len(payloads[c.ODOM.name]) == TICKS  # the simulator did publish ground truth
     return bag, payloads
 
@@ -88,7 +78,7 @@ def test_replayed_robot_without_odom_gives_the_same_commands(live, tmp_path):
     out = tmp_path / "replay"
     proc = _walk(out, "--robot", f"replay:{bag}")
     assert proc.returncode == 0, proc.stderr[-2000:]
-    got = _payloads(out)
+    got = mcap_payloads(out)
     # not on the graph at all: the recorder, subscribed to every contract topic, saw none
     assert c.ODOM.name not in got
     assert "no walk evaluation" in proc.stderr  # evaluation needs /odom, control does not
@@ -120,7 +110,7 @@ def test_external_robot_gives_the_same_commands(live, tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:] + log.read_text()[-2000:]
     assert driver_status == 0, log.read_text()[-2000:]
     assert "sim_node.log" not in {p.name for p in (tmp_path / "external.logs").iterdir()}
-    got = _payloads(out)
+    got = mcap_payloads(out)
     assert got[c.JOINT_STATES.name] == ref[c.JOINT_STATES.name]
     _assert_same_controller_outputs(ref, got, "with an external sim_node")
     assert "fell" in proc.stdout  # it had /odom: the walk was evaluated

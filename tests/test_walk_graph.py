@@ -10,13 +10,12 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-from collections import defaultdict
 from pathlib import Path
 
 import pytest
-from mcap.reader import make_reader
 
 from robian_msgs_py import contract
+from robian_msgs_py.testing import mcap_payloads
 
 REPO = Path(__file__).resolve().parents[1]
 ROBIAN = REPO / ".venv" / "bin" / "robian"
@@ -31,15 +30,6 @@ def _walk(out: Path, *args: str) -> subprocess.CompletedProcess:
     if proc.returncode != 0:
         print(proc.stdout, proc.stderr, file=sys.stderr)
     return proc
-
-
-def _payloads(bag: Path) -> dict[str, list[bytes]]:
-    out: dict[str, list[bytes]] = defaultdict(list)
-    (mcap_file,) = bag.glob("*.mcap")
-    with open(mcap_file, "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages(log_time_order=True):
-            out[channel.topic].append(bytes(message.data))
-    return out
 
 
 def _stamps(bag: Path, topic: str) -> list[int]:
@@ -77,7 +67,7 @@ def test_lockstep_loses_no_tick(human_runs):
 
 
 def test_two_lockstep_runs_give_identical_payloads(human_runs):
-    a, b = (_payloads(bag) for bag, _ in human_runs)
+    a, b = (mcap_payloads(bag) for bag, _ in human_runs)
     topics = set(a) - {contract.DIAGNOSTICS.name}
     assert topics == set(b) - {contract.DIAGNOSTICS.name}
     for t in (contract.JOINT_STATES.name, contract.TORSO_WRENCH.name, contract.LEG_COMMAND.name):

@@ -87,3 +87,19 @@ if pytest is not None:
             return report
 
         return run
+
+
+def mcap_payloads(bag) -> dict[str, list[bytes]]:
+    """Raw CDR payloads per topic, in log-time order, of the one .mcap file in the bag
+    directory, read with the independent mcap reader (not the project's bag reader)."""
+    from collections import defaultdict
+    from pathlib import Path
+
+    from mcap.reader import make_reader
+
+    out: dict[str, list[bytes]] = defaultdict(list)
+    (mcap_file,) = Path(bag).glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            out[channel.topic].append(bytes(message.data))
+    return out
