@@ -33,9 +33,6 @@ _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
-#: Cyclic index permutations for r x f on rows: (r x f)_i = r[P1] f[P2] - r[P2] f[P1].
-_P1 = np.array([1, 2, 0])
-_P2 = np.array([2, 0, 1])
 #: A pelvis tilt beyond this counts as a fall [rad] (DESIGN 7: 30 degrees).
 FALL_TILT_RAD = math.radians(30.0)
 #: A pelvis lower than this fraction of its standing height counts as a fall.
@@ -91,13 +88,15 @@ class Observation:
     imu_gyro: np.ndarray
     imu_accel: np.ndarray
     foot_wrench: dict[str, np.ndarray]  # ground on foot, foot frame, about the sole site
-    foot_normal_force: dict[str, float]
-    foot_loaded_points: dict[str, int]
     base_pos: np.ndarray  # ground truth, for evaluation only (/odom)
     base_quat_wxyz: np.ndarray
     base_linvel: np.ndarray  # world frame
     base_angvel: np.ndarray  # body frame
     in_walk_wrench: np.ndarray | None = None  # human25: down-torso on upper part
+    # per foot: total contact normal force [N] and loaded contact points; only with
+    # observe(contact_detail=True) (no node publishes them: they cost a per-contact pass)
+    foot_normal_force: dict[str, float] | None = None
+    foot_loaded_points: dict[str, int] | None = None
     extras: dict[str, float] = field(default_factory=dict)
 
 
@@ -234,6 +233,13 @@ class Simulation:
         self._cmd_cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._act_qadr = _joint_indices(model, self.actuated)[0]
         self._div_idx = np.array([int(w) for w in _DIVERGENCE_WARNINGS], dtype=int)
+        lo, hi = int(self._div_idx.min()), int(self._div_idx.max()) + 1
+        if hi - lo != len(self._div_idx):  # MuJoCo's enum order; a slice needs them adjacent
+            raise SimulationError(f"divergence warnings {self._div_idx} are not adjacent")
+        # views into MjData's buffers (fixed for its lifetime): a cached view and a list read
+        # cost a fifth of d.warning.number[...] per tick
+        self._div_counts = self.data.warning.number[lo:hi]
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel
         self._imu_site = model.site("imu").id
         self._base_body = model.body("pelvis").id
         fj = model.body_jntadr[self._base_body]
@@ -256,19 +262,22 @@ class Simulation:
             ]
             for side in SIDE_ORDER
         }
-        # Both feet's bodies as (j-th body of each foot) rows, so that the foot wrench is
-        # one vectorised pass per body rank with the plain loop's operations and order.
-        counts = {len(v) for v in self._foot_bodies_roots.values()}
+        # foot_wrench's gathers: the feet's bodies and their trees' roots as rows, and per
+        # side its (body row, root row) pairs in the per-body order
+        foot_bodies = [b for side in SIDE_ORDER for b, _ in self._foot_bodies_roots[side]]
+        foot_roots = sorted({r for side in SIDE_ORDER for _, r in self._foot_bodies_roots[side]})
+        self._foot_rows = (
+            np.array(foot_bodies, dtype=int),
+            np.array(foot_roots, dtype=int),
+            [
+                [
+                    (foot_bodies.index(b), foot_roots.index(r))
+                    for b, r in self._foot_bodies_roots[side]
+                ]
+                for side in SIDE_ORDER
+            ],
+        )
         self._feet_sites = np.array([self._foot_site[s] for s in SIDE_ORDER], dtype=int)
-        # rows: (rank 0: left, right), (rank 1: left, right), ...
-        self._feet_by_rank = None
-        if len(counts) == 1:
-            ranks = range(counts.pop())
-            self._feet_by_rank = (
-                np.array([self._foot_bodies_roots[s][j][0] for j in ranks for s in SIDE_ORDER]),
-                np.array([self._foot_bodies_roots[s][j][1] for j in ranks for s in SIDE_ORDER]),
-                np.tile(self._feet_sites, len(ranks)),
-            )
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         self._gyro = self._sensor_adr("imu_gyro")
         self._accel = self._sensor_adr("imu_accel")
@@ -342,11 +351,11 @@ class Simulation:
         self.tick += 1
         # MuJoCo resets the state silently (with a warning counter) when it
         # meets a NaN or huge value: a reset robot must not pass for a walk.
-        # One read of the counters and one sum per state vector (NaN and inf
-        # propagate through a sum; MuJoCo bounds finite values at 1e10, far from
-        # overflow): an eighth of the per-element checks' cost.
-        bad = int(d.warning.number[self._div_idx].sum())
-        if bad or not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
+        # One read of the counters and one dot product per state vector (NaN and inf
+        # propagate through it; MuJoCo bounds finite values at 1e10, so the squares
+        # cannot overflow): a fraction of per-element checks' cost.
+        qp, qv = self._qpos, self._qvel
+        if any(self._div_counts.tolist()) or not math.isfinite(float(qp @ qp + qv @ qv)):
             names = [w.name for w in _DIVERGENCE_WARNINGS if d.warning[w].number]
             raise SimulationError(
                 f"simulation diverged at tick {self.tick} (t = {self.time_ns * 1e-9:.4f} s): "
@@ -354,19 +363,50 @@ class Simulation:
             )
 
     # ----------------------------------------------------------- observation
-    def foot_contact(self) -> tuple[dict[str, np.ndarray], dict[str, float], dict[str, int]]:
-        """Ground-on-foot wrench per foot, in the foot's sole frame about its sole site.
+    def foot_wrench(self) -> dict[str, np.ndarray]:
+        """Ground-on-foot wrench [Fx Fy Fz Mx My Mz] per foot [N, N m], in the foot's sole
+        frame about its sole site.
 
-        Returns (wrench [Fx Fy Fz Mx My Mz] in the sole frame, total normal force
-        [N], number of loaded contact points). The wrench is the sum of MuJoCo's
-        cfrc_ext over the foot's bodies (foot and toe; the feet touch nothing but
-        the ground), each a spatial force about its tree's subtree CoM, moved to
-        the sole site: computed in C by mj_rnePostConstraint, 7x cheaper than a
-        per-contact sum and equal to it to rounding (tested against
-        mj_contactForce). The loaded points come from each contact's normal force.
+        The sum of MuJoCo's cfrc_ext over the foot's bodies (foot and toe; the feet touch
+        nothing but the ground), each a spatial force about its tree's subtree CoM, moved to
+        the sole site: computed in C by mj_rnePostConstraint, 7x cheaper than a per-contact
+        sum and equal to it to rounding (tested against mj_contactForce). The moment arms
+        and sums are plain floats: on 3-vectors numpy's per-call cost (1-2 us) was 80 % of
+        the physics core's overhead; each operation and its order are those of the former
+        vectorised pass, so the wrenches are the same to the bit.
         """
         m, d = self.model, self.data
         mujoco.mj_rnePostConstraint(m, d)
+        bodies, roots, rows = self._foot_rows
+        cfrc = d.cfrc_ext[bodies].tolist()
+        com = d.subtree_com[roots].tolist()
+        sites = d.site_xpos[self._feet_sites].tolist()
+        xmat = d.site_xmat
+        out = {}
+        for k, side in enumerate(SIDE_ORDER):
+            px, py, pz = sites[k]
+            tx = ty = tz = fx = fy = fz = 0.0
+            for i, j in rows[k]:
+                ax, ay, az, bx, by, bz = cfrc[i]
+                cx, cy, cz = com[j]
+                rx, ry, rz = cx - px, cy - py, cz - pz
+                tx += ax + ry * bz - rz * by
+                ty += ay + rz * bx - rx * bz
+                tz += az + rx * by - ry * bx
+                fx += bx
+                fy += by
+                fz += bz
+            # into the sole frame: [f; t]^T R = (R^T f, R^T t), one matmul; numpy's (BLAS)
+            # rounding, the same bits as the two R^T @ v products (test_sim_core)
+            rot = xmat[self._foot_site[side]].reshape(3, 3)
+            out[side] = (np.array([[fx, fy, fz], [tx, ty, tz]]) @ rot).ravel()
+        return out
+
+    def foot_contact(self) -> tuple[dict[str, np.ndarray], dict[str, float], dict[str, int]]:
+        """(foot_wrench(), total contact normal force [N], number of loaded contact points)
+        per foot; the loaded points are those whose normal force is above 1e-6 N."""
+        m, d = self.model, self.data
+        wrench = self.foot_wrench()
         n = d.ncon
         c = d.contact
         if self._elliptic:
@@ -380,52 +420,16 @@ class Simulation:
         s1 = self._geom_side[c.geom1[:n]]
         s2 = self._geom_side[c.geom2[:n]]
         loaded_mask = fn_all > 1e-6
-        cfrc = d.cfrc_ext
-        com = d.subtree_com
-        wrench, normal, loaded = {}, {}, {}
-        if self._feet_by_rank is not None:
-            # Both feet at once, body rank by body rank: the operations and their order
-            # are the per-body loop's below, so the wrenches are the same to the bit.
-            bodies, roots, sites = self._feet_by_rank
-            cf = cfrc[bodies]
-            r = com[roots] - d.site_xpos[sites]
-            f = cf[:, 3:]
-            t = cf[:, :3] + r[:, _P1] * f[:, _P2] - r[:, _P2] * f[:, _P1]
-            nside = len(SIDE_ORDER)
-            t_sum = f_sum = 0.0
-            for j in range(0, len(bodies), nside):  # accumulated rank by rank, as the loop
-                t_sum = t_sum + t[j : j + nside]
-                f_sum = f_sum + f[j : j + nside]
-            forces = [(f_sum[k].copy(), t_sum[k].copy()) for k in range(len(SIDE_ORDER))]
-        else:
-            forces = [self._foot_wrench_loop(side) for side in SIDE_ORDER]
+        normal, loaded = {}, {}
         for k, side in enumerate(SIDE_ORDER):
-            rot = d.site_xmat[self._foot_site[side]].reshape(3, 3)
-            fvec, tvec = forces[k]
-            wrench[side] = np.concatenate([rot.T @ fvec, rot.T @ tvec])
             sel = ((s1 == k) | (s2 == k)) & loaded_mask
             normal[side] = float(fn_all[sel].sum())
             loaded[side] = int(np.count_nonzero(sel))
         return wrench, normal, loaded
 
-    def _foot_wrench_loop(self, side: str) -> tuple[np.ndarray, np.ndarray]:
-        """(force, torque about the sole site) of one foot, world axes: the per-body loop."""
-        d = self.data
-        px, py, pz = d.site_xpos[self._foot_site[side]].tolist()
-        tx = ty = tz = fx = fy = fz = 0.0
-        # plain floats: on 3-vectors numpy's per-call overhead dominates
-        for b, r in self._foot_bodies_roots[side]:
-            ax, ay, az, bx, by, bz = d.cfrc_ext[b].tolist()
-            cx, cy, cz = d.subtree_com[r].tolist()
-            rx, ry, rz = cx - px, cy - py, cz - pz
-            tx += ax + ry * bz - rz * by
-            ty += ay + rz * bx - rx * bz
-            tz += az + rx * by - ry * bx
-            fx, fy, fz = fx + bx, fy + by, fz + bz
-        return np.array([fx, fy, fz]), np.array([tx, ty, tz])
-
-    def observe(self) -> Observation:
-        """The robot's report for the current tick."""
+    def observe(self, contact_detail: bool = False) -> Observation:
+        """The robot's report for the current tick; contact_detail: also each foot's
+        contact normal force and loaded points (foot_contact)."""
         d = self.data
         # q and q' are exact at t_k. Sensors and contact forces come from the
         # forward pass of the tick's last physics step, i.e. t_k - dt: one
@@ -447,7 +451,10 @@ class Simulation:
             if self._accel is not None
             else np.zeros(3)
         )
-        wrench, normal, loaded = self.foot_contact()
+        if contact_detail:
+            wrench, normal, loaded = self.foot_contact()
+        else:
+            wrench, normal, loaded = self.foot_wrench(), None, None
         in_walk = None
         if self._inwalk_f is not None and self.kind == "human25":
             r = d.site_xmat[self._embed_site].reshape(3, 3)

@@ -55,11 +55,13 @@ def test_substeps_must_be_whole():
 
 def test_standing_weight_carried_by_both_feet(robian):
     sim, _ = robian
-    obs = sim.observe()
+    obs = sim.observe(contact_detail=True)
     weight = float(np.sum(sim.model.body_mass)) * G
     fz = obs.foot_wrench["left"][2] + obs.foot_wrench["right"][2]
     assert fz == pytest.approx(weight, rel=0.01)
     assert min(obs.foot_loaded_points.values()) >= 6
+    assert sum(obs.foot_normal_force.values()) == pytest.approx(fz, rel=0.02)
+    assert sim.observe().foot_loaded_points is None  # the per-contact pass only on request
     assert obs.time_ns == 500 * 2_000_000
     assert obs.joint_names == contract.ROBIAN16_JOINT_STATES
     assert np.all(np.isfinite(obs.q)) and np.all(np.isfinite(obs.effort))
@@ -67,7 +69,7 @@ def test_standing_weight_carried_by_both_feet(robian):
 
 def test_vectorised_foot_wrench_equals_mj_contact_force(robian):
     sim, _ = robian
-    fast, _, _ = sim.foot_contact()
+    fast = sim.foot_wrench()
     slow = _reference_foot_wrenches(sim)
     for side in ("left", "right"):
         np.testing.assert_allclose(fast[side], slow[side], rtol=1e-9, atol=1e-9)
@@ -126,21 +128,40 @@ def test_lockstep_ticks_are_bit_reproducible():
     assert a.tobytes() == b.tobytes()
 
 
-def test_vectorised_foot_wrench_is_the_per_body_loop_to_the_bit():
-    """Both feet in one numpy pass give the plain per-body loop's bytes, tick after tick."""
+def _numpy_foot_wrenches(sim) -> dict[str, np.ndarray]:
+    """The foot wrench as numpy arrays (the former vectorised pass): r x f as
+    r[P1] f[P2] - r[P2] f[P1] per contact-carrying body, summed from 0, rotated by matmul."""
+    d = sim.data
+    p1, p2 = np.array([1, 2, 0]), np.array([2, 0, 1])
+    out = {}
+    for side in ("left", "right"):
+        site = sim._foot_site[side]
+        f_sum = t_sum = 0.0
+        for b, root in sim._foot_bodies_roots[side]:
+            cf = d.cfrc_ext[b]
+            r = d.subtree_com[root] - d.site_xpos[site]
+            f = cf[3:]
+            t_sum = t_sum + (cf[:3] + r[p1] * f[p2] - r[p2] * f[p1])
+            f_sum = f_sum + f
+        rot = d.site_xmat[site].reshape(3, 3)
+        out[side] = np.concatenate([rot.T @ f_sum, rot.T @ t_sum])
+    return out
+
+
+def test_plain_float_foot_wrench_is_numpys_to_the_bit():
+    """The plain-float moment arms and sums give numpy's elementwise bytes, tick after tick
+    (the same operations in the same order: only the per-call cost differs)."""
     sim, _ = build_simulation("robian16", with_embedded=False)
     sim.reset_standing()
     names = contract.LEG_JOINTS
     q0 = np.array([sim.data.ctrl[sim._act[sim._act_of_joint[n]]] for n in names])
-    ranks = sim._feet_by_rank
-    assert ranks is not None
+    nonzero = 0
     for k in range(300):  # a sway that loads, unloads and slides the contact points
         sim.apply_command(names, q0 + 0.08 * np.sin(0.05 * k), np.zeros(len(names)))
         sim.step()
-        fast, normal, loaded = sim.foot_contact()
-        sim._feet_by_rank = None
-        slow, normal2, loaded2 = sim.foot_contact()
-        sim._feet_by_rank = ranks
+        fast = sim.foot_wrench()
+        slow = _numpy_foot_wrenches(sim)
         for side in ("left", "right"):
             assert fast[side].tobytes() == slow[side].tobytes(), (k, side)
-        assert normal == normal2 and loaded == loaded2
+            nonzero += bool(np.any(fast[side][3:] != 0.0))
+    assert nonzero > 300  # the moments were really exercised (600 foot-ticks)
