@@ -114,6 +114,13 @@ def walk(
             "zmp_dropped_ticks": int(zmp[-1].get("dropped_ticks", 0)) if zmp else None,
         }
     )
+    if not composed and clock == "lockstep" and result["ticks"] > 2:
+        from tick_timeline import timeline
+
+        try:  # where the tick's wall time goes, hop by hop (tick_timeline.py)
+            result["timeline"] = timeline(out)
+        except (OSError, ValueError) as exc:
+            result["timeline_error"] = str(exc)
     if res.returncode != 0:
         result["error"] = res.stderr[-1500:]
     return result

@@ -257,6 +257,24 @@ def bench_graph(size: dict, base: dict, tmp: Path) -> list[dict]:
                     goal,
                 )
             )
+            lines = [r["timeline"] for r in runs if r.get("timeline")]
+            if rate == 500.0 and lines:
+                # the lockstep chain hop by hop: each topic's publish time after the tick's
+                # /clock (median per run; the JSON extra has every topic)
+                hops = {
+                    t: [ln["topics"][t]["median_us"] for ln in lines if t in ln["topics"]]
+                    for t in lines[0]["topics"]
+                }
+                out.append(
+                    figure(
+                        f"walk {scen} lockstep 500 Hz tick period",
+                        "graph",
+                        "us",
+                        [ln["period_median_us"] for ln in lines],
+                        probe.env(),
+                        extra={"publish_after_clock_us": hops},
+                    )
+                )
             if rate == 500.0:
                 out.append(
                     figure(
