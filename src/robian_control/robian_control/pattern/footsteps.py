@@ -52,7 +52,11 @@ class WalkParams:
     swing the right one first); swing_forward_share: share of the swing (0.5-1] over which
     the foot travels horizontally, so the rest is a vertical descent onto its spot (below 1
     a foot that meets the floor a little early -- the stance leg sags under load -- does
-    not touch down while still moving forward).
+    not touch down while still moving forward); stop_zmp_back: the ZMP reference of the
+    stopping stage's single supports this far [m] behind the stance sole's centre (0: at
+    the centre), so the planned CoM is slowed before and during the closing step and the
+    real ZMP keeps that much more of the sole ahead to brake a body that comes in faster
+    than planned.
     """
 
     step_time: float = 0.6
@@ -78,6 +82,7 @@ class WalkParams:
     zmp_roll: float = 0.015
     first_swing: str = "right"
     swing_forward_share: float = 0.9
+    stop_zmp_back: float = 0.0
 
 
 #: The human-like variant of the pattern (issue 8's human-likeness): heel rise to 45 deg
@@ -283,6 +288,12 @@ def zmp_reference(
     by smoothstep across each double-support transfer.
     """
     cx = geom.foot_center_x
+    stop0 = [a for name, a, b in stages if name == "stopping"][0]
+    if not 0.0 <= params.stop_zmp_back < geom.foot_length / 2:
+        raise PatternError(
+            f"stop_zmp_back must be in [0, {geom.foot_length / 2:.3f}) m (half the sole), got "
+            f"{params.stop_zmp_back}"
+        )
     knots: list[tuple[float, float, float]] = []
     x = {s: start[s][0] for s in start}
     y = {s: start[s][1] for s in start}
@@ -293,6 +304,8 @@ def zmp_reference(
         advance = fs.x1 - x[stance]
         roll = params.zmp_roll * min(1.0, max(0.0, advance / params.step_length))
         xs = x[stance] + cx
+        if params.stop_zmp_back and fs.t_lift >= stop0:
+            xs = xs - params.stop_zmp_back
         knots.append((fs.t_lift, xs - roll, y[stance]))
         knots.append((fs.t_land, xs + roll, y[stance]))
         x[fs.side], y[fs.side] = fs.x1, fs.y1
