@@ -359,7 +359,7 @@ def test_swing_forward_share_lands_the_foot_vertically():
         validate_params(replace(base, swing_forward_share=0.3), geom, PlanOptions())
 
 
-def test_stop_zmp_back_moves_only_the_stopping_single_supports():
+def test_stop_and_stand_zmp_back_move_only_the_stopping_references():
     from dataclasses import replace
 
     from robian_control.pattern.footsteps import (
@@ -375,11 +375,13 @@ def test_stop_zmp_back_moves_only_the_stopping_single_supports():
     steps, start = plan_footsteps(base, geom)
     t = np.arange(0.0, 7.2, 0.005)
     ref0 = zmp_reference(t, steps, start, base, geom)
-    ref = zmp_reference(t, steps, start, replace(base, stop_zmp_back=0.03), geom)
-    stop0 = next(a for name, a, b in DEFAULT_STAGES if name == "stopping")
+    ref = zmp_reference(
+        t, steps, start, replace(base, stop_zmp_back=0.03, stand_zmp_back=0.02), geom
+    )
+    stop0, stop1 = next((a, b) for name, a, b in DEFAULT_STAGES if name == "stopping")
     closing = steps[-1]
     assert closing.t_lift >= stop0 and all(f.t_lift < stop0 for f in steps[:-1])
-    # before the last double support of the cycles the reference is the same to the bit
+    # up to the last landing of the cycles the reference is the same to the bit
     before = t <= steps[-2].t_land
     assert np.array_equal(ref[before], ref0[before])
     # over the closing step's single support: 30 mm behind the stance sole's centre, in x only
@@ -388,7 +390,9 @@ def test_stop_zmp_back_moves_only_the_stopping_single_supports():
     assert np.allclose(ref[ss, 0], stance_x - 0.03, atol=1e-12)
     assert np.allclose(ref[ss, 0], ref0[ss, 0] - 0.03, atol=1e-12)
     assert np.array_equal(ref[:, 1], ref0[:, 1])
-    # standing: between the feet again
-    assert np.array_equal(ref[t >= 6.0], ref0[t >= 6.0])
-    with pytest.raises(PatternError, match="stop_zmp_back"):
-        zmp_reference(t, steps, start, replace(base, stop_zmp_back=-0.01), geom)
+    # standing: 20 mm behind the point between the soles' centres
+    stand = t >= stop1
+    assert np.allclose(ref[stand, 0], ref0[stand, 0] - 0.02, atol=1e-12)
+    for name in ("stop_zmp_back", "stand_zmp_back"):
+        with pytest.raises(PatternError, match=name):
+            zmp_reference(t, steps, start, replace(base, **{name: -0.01}), geom)

@@ -56,7 +56,8 @@ class WalkParams:
     stopping stage's single supports this far [m] behind the stance sole's centre (0: at
     the centre), so the planned CoM is slowed before and during the closing step and the
     real ZMP keeps that much more of the sole ahead to brake a body that comes in faster
-    than planned.
+    than planned; stand_zmp_back: likewise for the standing reference between the feet
+    after the stop (0: between the soles' centres).
     """
 
     step_time: float = 0.6
@@ -83,6 +84,7 @@ class WalkParams:
     first_swing: str = "right"
     swing_forward_share: float = 0.9
     stop_zmp_back: float = 0.0
+    stand_zmp_back: float = 0.0
 
 
 #: The human-like variant of the pattern (issue 8's human-likeness): heel rise to 45 deg
@@ -289,11 +291,12 @@ def zmp_reference(
     """
     cx = geom.foot_center_x
     stop0 = [a for name, a, b in stages if name == "stopping"][0]
-    if not 0.0 <= params.stop_zmp_back < geom.foot_length / 2:
-        raise PatternError(
-            f"stop_zmp_back must be in [0, {geom.foot_length / 2:.3f}) m (half the sole), got "
-            f"{params.stop_zmp_back}"
-        )
+    for name in ("stop_zmp_back", "stand_zmp_back"):
+        if not 0.0 <= getattr(params, name) < geom.foot_length / 2:
+            raise PatternError(
+                f"{name} must be in [0, {geom.foot_length / 2:.3f}) m (half the sole), got "
+                f"{getattr(params, name)}"
+            )
     knots: list[tuple[float, float, float]] = []
     x = {s: start[s][0] for s in start}
     y = {s: start[s][1] for s in start}
@@ -310,7 +313,10 @@ def zmp_reference(
         knots.append((fs.t_land, xs + roll, y[stance]))
         x[fs.side], y[fs.side] = fs.x1, fs.y1
     t_end = [b for name, a, b in stages if name == "stopping"][0]
-    knots.append((t_end, cx + (x["left"] + x["right"]) / 2, (y["left"] + y["right"]) / 2))
+    x_end = cx + (x["left"] + x["right"]) / 2
+    if params.stand_zmp_back:
+        x_end = x_end - params.stand_zmp_back
+    knots.append((t_end, x_end, (y["left"] + y["right"]) / 2))
     kt = np.array([k[0] for k in knots])
     kp = np.array([[k[1], k[2]] for k in knots])
     ref = np.empty((len(t), 2))
