@@ -34,14 +34,33 @@ steps (0.20 m: 3.4 s; 0.22 m: 6.1 s).
 
 In the node graph (`robian walk --scenario human --setup balanced`: zmp_controller runs
 HumanBalanceController, gait_player human_player; human_walk runs the same reactions through
-robian_control.composed) the balanced walk falls at 5.96 s, forward, in the stopping stage
-(1.40 m). Why: the CoM enters the last single support (4.92-5.4 s) 3-5 cm ahead of the plan,
-the ankle strategy saturates there (dcm_clip 0.05 m: 18 N m, the ZMP 3.5 cm ahead of the sole
-centre), and after the closing step the CoM goes on at about 0.2 m/s and passes the toes at
-~5.85 s. Along the walk the leading foot lands ~0.14 s early (the (3, 5) swing is 7 mm up
-then) and rebounds for 2-20 ms; the trailing foot leaves ~0.2 s early and touches again.
-Gains changed by 15-20 % fall between 4.5 and 6.2 s (median 5.7 s); step width 0.13 m stands
-the whole schedule, but 0.125 and 0.135 m fall at 5.6 and 5.2 s: a spike, not kept.
+robian_control.composed) the balanced walk stands the whole schedule (7.0 s, 1.02 m, max
+pelvis tilt 3.8 deg, foot slip <= 14 mm; run on with --duration it still stands at 12 s)
+with the stop's ZMP reference behind the soles' centres (WalkParams.stop_zmp_back 0.03 m in
+the closing step's single support, stand_zmp_back 0.02 m in the standing after it). Why:
+the anthropometric foot carries load rigidly from the heel row to the forefoot row (6-66 %
+of its length from the heel, builder.CONTACT_ROWS), the sprung toe beyond; the middle of
+that is 22 mm behind the sole's centre, and the measured ZMP went no further than 50-65 mm
+ahead of the centre. With the reference at the centre (the planner's default, robian16's
+rigid plate) the stop left the ZMP 3-5 cm of braking: the body entered the closing step's
+single support (4.92 s) with its DCM 4 cm ahead of the plan relative to the stance foot
+(the ankle strategy saturated, 18 N m) and passed the toes at ~5.85 s (the fall at 5.96 s);
+and at the centre in standing it crept forward on its toes (0.1 m/s at 7 s, a fall at
+7.66 s when run on). Measured plateau (each value a whole run; fall time or "stands"):
+stop_zmp_back alone 0.01: 6.15 s, 0.02: 6.996 s, 0.025-0.04: stands to 7.0 s, 0.045: 6.78 s,
+0.05: 6.67 s; with stop 0.03, stand_zmp_back 0.01-0.03 stands to 9 s (0.04: 7.85 s,
+backward), and stop 0.025 / 0.03 / 0.035 with stand 0.015-0.025 stand to 12 s (stop 0.04:
+6.78 s). Left at the end: the body rocks sideways between its feet in standing (each foot
+unloads in turn, lateral CoM +/-3.5 cm, 0.2 m/s, period ~0.8 s: `robian walk` says "NOT
+standing still"); without the leg strategies after 5.6 s it falls at 6.4 s.
+
+Still sensitive: the walk before the stop. Other gains changed by 5 % (ankle DCM, pelvis
+attitude, foot roll, upper swing; 9 s runs) stand in 3 of 8 (ankle DCM 1.425: 7.33 s,
+1.575: 5.82 s; foot roll 0.475: 5.84 s, sideways: the lateral DCM leaves the stance foot
+before the closing step lifts and the closing foot never lands), by 10 % in 1 of 8 (4.8-6.2
+s: the CoM lags (stalls at 4.8 s, falls backward) or runs ahead, or the pelvis rolls over
+the stance foot's edge in the cycles).
+
 Tried in the graph and not kept (each against BALANCED's 6.16 s before the hold of
 HumanBalanceController): anchored odometry (4.8 s; with the references following the feet
 5.5 s), dcm_clip 0.08 / 0.1 m (5.9 / 4.2 s), human_plan (5.5 s), robian16's late-landing
@@ -50,6 +69,16 @@ swing (3, 3) / 0.075 m (6.2 s, but 3.7-6.3 s around it, median 4.6 s), double su
 stepping in x only (landing shift = 0.5-2 x the forward DCM error, up to 0.05-0.1 m: from the
 stopping stage on 6.1-6.4 s, median of the gain scan 5.6 s; from the first step 2.8 s), and a
 hip strategy (the loaded hips pitch against the forward DCM error, 0.5-2 rad/m: 5.5-3.3 s).
+Session 4, against 5.96 s: a soft landing (a swing foot loaded > 40 N after half its swing
+is taken as landed and its planned ankle frozen in the plan frame, xyz or z only: 3.93 /
+3.96 s; the frozen foot stays up, unloads, and the trailing heel pushes the body on); the
+CoM velocity from leg kinematics instead of differencing the planned-foothold odometry (the
+DCM estimate's error against the simulator's truth falls from 50 / 84 mm RMS in x / y over
+the cycles to 7 / 9 mm, but the walk falls at 5.66 s, and with the stop offsets at ankle DCM
+0.9-1.8 between 4.5 and 5.95 s, standing only at 1.2: a spike); a closing step that lands
+ahead of the other foot (0.05 / 0.1 / 0.15 m: 5.95 / 6.05 / 6.02 s; the trailing foot
+unloads and the body falls sideways over it); a two-step stop (the closing step 0.05-0.12 m
+ahead, then the trailing foot beside it at 6.0 s: 6.09-6.19 s; 0.15 m: 5.83 s).
 """
 
 from __future__ import annotations
@@ -100,12 +129,10 @@ class HumanWalkSetup:
 
 
 #: The measured setup (robian walk --scenario human --setup balanced, or
-#: robian_control.human_walk --pattern retargeted --setup balanced): the manikin walks 1.40 m
-#: and falls at 5.96 s, forward, in the stopping stage (ankle DCM alone: 3.41 s, sideways;
-#: the old one-process loop, with the foot load from the contact normals, fell at 4.96 s).
-#: The outcome is sensitive: single gains changed by 15-20 % fall between 4.5 and 6.2 s
-#: (median 5.7 s), the late falls forward (the CoM runs 5-10 cm ahead of the plan and the
-#: stance foot tips onto its forefoot).
+#: robian_control.human_walk --pattern retargeted --setup balanced): the manikin walks the
+#: whole schedule (7.0 s, 1.02 m, max pelvis tilt 3.8 deg) and still stands at 12 s (ankle
+#: DCM alone: 3.41 s, sideways). Without the stop's ZMP offsets it fell at 5.96 s, forward.
+#: The walk before the stop stays sensitive to the other gains (module docstring).
 BALANCED = HumanWalkSetup(
     ankle_dcm=1.5,
     legs={"pelvis_attitude": 0.8},
@@ -116,6 +143,11 @@ BALANCED = HumanWalkSetup(
         "toe_off_pitch": math.radians(10.0),
         "lift_exponents": (3.0, 5.0),
         "clearance": 0.05,
+        # the stop's ZMP reference behind the soles' centres, over the rigid part of the
+        # anthropometric foot (module docstring): 30 mm in the closing step's single support,
+        # 20 mm in the standing after it
+        "stop_zmp_back": 0.03,
+        "stand_zmp_back": 0.02,
     },
     options={"knee_max": 0.8},
     foot_roll=0.5,

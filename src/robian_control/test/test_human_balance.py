@@ -54,16 +54,20 @@ def test_setup_rejects_bad_gains():
         HumanWalkSetup(upper_swing=float("nan"))
 
 
-def test_balanced_setup_outlasts_the_ankle_dcm_strategy_alone():
+def test_balanced_setup_outlasts_the_ankle_dcm_strategy_alone_and_stands_the_schedule():
     # measured: ankle DCM 1.5 alone falls sideways at 3.41 s (the narrow foot rolls onto its
-    # outer edge in the first step); the balanced setup is still walking at 3.6 s
+    # outer edge in the first step); the balanced setup walks the whole schedule (7.0 s:
+    # positioning, launching, two cycles, stopping, standing) and ends upright over its feet
     from robian_control.human_walk import run_human_walk
+    from robian_sim.gait import load_gait
 
     dcm = run_human_walk("retargeted", duration=3.6, ankle_dcm=1.5)
     assert dcm.fell_at_s is not None and dcm.fell_at_s < 3.6
-    bal = run_human_walk("retargeted", duration=3.6, setup=BALANCED)
+    bal = run_human_walk("retargeted", setup=BALANCED)
     assert bal.fell_at_s is None, f"fell at {bal.fell_at_s} s"
-    assert bal.distance_m > 0.2
+    assert bal.sim_time_s == pytest.approx(load_gait("normative").duration, abs=1e-9)
+    # the plan's feet end 1.125 m ahead (the closing step beside the last one)
+    assert 0.9 < bal.distance_m < 1.2 and bal.max_tilt_deg < 10.0
 
 
 def test_upper_swing_is_a_pure_function_of_time():
