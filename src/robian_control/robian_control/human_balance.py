@@ -50,9 +50,11 @@ and at the centre in standing it crept forward on its toes (0.1 m/s at 7 s, a fa
 stop_zmp_back alone 0.01: 6.15 s, 0.02: 6.996 s, 0.025-0.04: stands to 7.0 s, 0.045: 6.78 s,
 0.05: 6.67 s; with stop 0.03, stand_zmp_back 0.01-0.03 stands to 9 s (0.04: 7.85 s,
 backward), and stop 0.025 / 0.03 / 0.035 with stand 0.015-0.025 stand to 12 s (stop 0.04:
-6.78 s). Left at the end: the body rocks sideways between its feet in standing (each foot
-unloads in turn, lateral CoM +/-3.5 cm, 0.2 m/s, period ~0.8 s: `robian walk` says "NOT
-standing still"); without the leg strategies after 5.6 s it falls at 6.4 s.
+6.78 s). Left at the schedule's end: the body still rocks sideways between its feet (each
+foot unloads in turn, lateral pelvis +/-2.5 cm, up to 0.2 m/s, period ~0.8 s: `robian walk`
+says "NOT standing still" at 7.0 s); run on, the rocking decays (pelvis lateral speed RMS
+0.13 / 0.06 / 0.013 m/s over 6-7 / 7-8 / 8-9 s, still from 9 s on); without the leg
+strategies after 5.6 s it falls at 6.4 s.
 
 Still sensitive: the walk before the stop. Other gains changed by 5 % (ankle DCM, pelvis
 attitude, foot roll, upper swing; 9 s runs) stand in 3 of 8 (ankle DCM 1.425: 7.33 s,
