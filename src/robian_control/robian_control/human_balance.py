@@ -80,7 +80,11 @@ the cycles to 7 / 9 mm, but the walk falls at 5.66 s, and with the stop offsets 
 0.9-1.8 between 4.5 and 5.95 s, standing only at 1.2: a spike); a closing step that lands
 ahead of the other foot (0.05 / 0.1 / 0.15 m: 5.95 / 6.05 / 6.02 s; the trailing foot
 unloads and the body falls sideways over it); a two-step stop (the closing step 0.05-0.12 m
-ahead, then the trailing foot beside it at 6.0 s: 6.09-6.19 s; 0.15 m: 5.83 s).
+ahead, then the trailing foot beside it at 6.0 s: 6.09-6.19 s; 0.15 m: 5.83 s). With the
+stop offsets: every single support's ZMP reference behind the sole's centre, not only the
+stop's (5 / 10 / 15 / 20 mm: 5.78 / 4.52 / 4.91 / 4.80 s, the CoM lags in the cycles), and a
+later closing step (lift-off 0.04 / 0.08 / 0.12 s later: stands / 6.24 / 5.89 s; with foot
+roll 0.475, 6.31 / 6.59 / 5.78 s).
 """
 
 from __future__ import annotations
