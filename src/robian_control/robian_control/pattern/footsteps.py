@@ -52,7 +52,12 @@ class WalkParams:
     swing the right one first); swing_forward_share: share of the swing (0.5-1] over which
     the foot travels horizontally, so the rest is a vertical descent onto its spot (below 1
     a foot that meets the floor a little early -- the stance leg sags under load -- does
-    not touch down while still moving forward).
+    not touch down while still moving forward); stop_zmp_back: the ZMP reference of the
+    stopping stage's single supports this far [m] behind the stance sole's centre (0: at
+    the centre), so the planned CoM is slowed before and during the closing step and the
+    real ZMP keeps that much more of the sole ahead to brake a body that comes in faster
+    than planned; stand_zmp_back: likewise for the standing reference between the feet
+    after the stop (0: between the soles' centres).
     """
 
     step_time: float = 0.6
@@ -78,6 +83,8 @@ class WalkParams:
     zmp_roll: float = 0.015
     first_swing: str = "right"
     swing_forward_share: float = 0.9
+    stop_zmp_back: float = 0.0
+    stand_zmp_back: float = 0.0
 
 
 #: The human-like variant of the pattern (issue 8's human-likeness): heel rise to 45 deg
@@ -283,6 +290,13 @@ def zmp_reference(
     by smoothstep across each double-support transfer.
     """
     cx = geom.foot_center_x
+    stop0 = [a for name, a, b in stages if name == "stopping"][0]
+    for name in ("stop_zmp_back", "stand_zmp_back"):
+        if not 0.0 <= getattr(params, name) < geom.foot_length / 2:
+            raise PatternError(
+                f"{name} must be in [0, {geom.foot_length / 2:.3f}) m (half the sole), got "
+                f"{getattr(params, name)}"
+            )
     knots: list[tuple[float, float, float]] = []
     x = {s: start[s][0] for s in start}
     y = {s: start[s][1] for s in start}
@@ -293,11 +307,16 @@ def zmp_reference(
         advance = fs.x1 - x[stance]
         roll = params.zmp_roll * min(1.0, max(0.0, advance / params.step_length))
         xs = x[stance] + cx
+        if params.stop_zmp_back and fs.t_lift >= stop0:
+            xs = xs - params.stop_zmp_back
         knots.append((fs.t_lift, xs - roll, y[stance]))
         knots.append((fs.t_land, xs + roll, y[stance]))
         x[fs.side], y[fs.side] = fs.x1, fs.y1
     t_end = [b for name, a, b in stages if name == "stopping"][0]
-    knots.append((t_end, cx + (x["left"] + x["right"]) / 2, (y["left"] + y["right"]) / 2))
+    x_end = cx + (x["left"] + x["right"]) / 2
+    if params.stand_zmp_back:
+        x_end = x_end - params.stand_zmp_back
+    knots.append((t_end, x_end, (y["left"] + y["right"]) / 2))
     kt = np.array([k[0] for k in knots])
     kp = np.array([[k[1], k[2]] for k in knots])
     ref = np.empty((len(t), 2))
