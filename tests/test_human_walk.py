@@ -191,3 +191,8 @@ def test_balanced_walk_runs_as_a_graph_and_composed_gives_its_bag(tmp_path):
                                            "--setup", "balanced"]):  # fmt: skip
         with pytest.raises(CliError, match="--setup balanced is for --scenario human"):
             parse_args(bad)
+    # the manikin's default walk is the balanced retargeted one; the baselines are asked for
+    assert parse_args(["--scenario", "human"]).setup == "balanced"
+    assert parse_args(["--scenario", "human", "--setup", "open"]).setup == "open"
+    assert parse_args(["--scenario", "human", "--pattern", "human"]).setup is None
+    assert parse_args([]).setup is None

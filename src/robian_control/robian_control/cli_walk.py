@@ -28,6 +28,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from robian_control.human_balance import DEFAULT_SETUP as DEFAULT_HUMAN_SETUP
 from robian_control.human_balance import SETUPS as HUMAN_SETUPS
 from robian_msgs_py import contract, realtime
 from robian_msgs_py.cli.common import CliError, parser
@@ -351,7 +352,9 @@ def parse_args(argv: list[str], prog: str = "robian walk") -> argparse.Namespace
         choices=sorted(HUMAN_SETUPS),
         default=None,
         help="human25: the retargeted walk with this balance setup (robian_control."
-        "human_balance; zmp_controller runs its leg strategies, no moving masses)",
+        "human_balance; zmp_controller runs its leg strategies, no moving masses); "
+        f"default for --scenario human --pattern retargeted: {DEFAULT_HUMAN_SETUP} "
+        "(open: the open-loop baseline)",
     )
     p.add_argument("--no-zmp", action="store_true", help="ZMP control off (GSE laws unchanged)")
     p.add_argument(
@@ -414,6 +417,8 @@ def parse_args(argv: list[str], prog: str = "robian walk") -> argparse.Namespace
         )
     if args.duration < 0:
         raise CliError(f"--duration must be >= 0 s, got {args.duration}")
+    if args.setup is None and args.scenario == "human" and args.pattern == "retargeted":
+        args.setup = DEFAULT_HUMAN_SETUP  # the manikin's walk that stands (issue 6)
     return args
 
 

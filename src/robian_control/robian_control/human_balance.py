@@ -161,6 +161,8 @@ BALANCED = HumanWalkSetup(
 )
 
 SETUPS = {"open": HumanWalkSetup(), "dcm": HumanWalkSetup(ankle_dcm=1.5), "balanced": BALANCED}
+#: What `robian walk --scenario human` runs: the retargeted walk that stands the schedule
+DEFAULT_SETUP = "balanced"
 
 
 class FootRollCompensation:
