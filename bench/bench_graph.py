@@ -106,10 +106,12 @@ def walk(
             "bag_mb": size / 2**20,
             "bag_mb_per_sim_s": size / 2**20 / sim_s if sim_s > 0 else float("nan"),
             "cpu_per_sim_s": cpu / sim_s if sim_s > 0 else float("nan"),
+            # a status published between windows (robot silent / again) closes an empty
+            # window, reported as 0 us: not a latency (it made the median window's p50 0)
             "zmp_windows": [
                 {k: float(w[k]) for k in ("latency_p50_us", "latency_p99_us", "latency_max_us")}
                 for w in zmp
-                if "latency_p50_us" in w
+                if "latency_p50_us" in w and float(w.get("latency_max_us", 0)) > 0
             ],
             "zmp_dropped_ticks": int(zmp[-1].get("dropped_ticks", 0)) if zmp else None,
         }
