@@ -120,7 +120,7 @@ def walk(
         from tick_timeline import timeline
 
         try:  # where the tick's wall time goes, hop by hop (tick_timeline.py)
-            result["timeline"] = timeline(out)
+            result["timeline"] = timeline(out, skip_s=min(0.5, duration / 4))
         except (OSError, ValueError) as exc:
             result["timeline_error"] = str(exc)
     if res.returncode != 0:
