@@ -219,8 +219,15 @@ def test_sim_killed_in_real_time_controllers_hold_and_report(tmp_path, listener)
         assert np.all(qd == 0.0) and np.all(qdd == 0.0), topic
         assert np.all(np.isfinite(q)) and np.any(q != 0.0), topic
         recorded = msgs[topic][-1]
-        if cv.time_to_ns(recorded.header.stamp) >= stamp:
-            assert np.array_equal(cv.joint_trajectory_arrays(recorded)[2], q), topic
+        r_stamp, _, r_q, r_qd, r_qdd = cv.joint_trajectory_arrays(recorded)
+        if r_stamp == stamp:
+            assert np.array_equal(r_q, q), topic
+        elif r_stamp > stamp:
+            # a later hold the listener missed (a queued state resumed control for a moment
+            # under load, then the silence came again; seen in a loaded clean clone): also
+            # a safe command
+            assert np.all(r_qd == 0.0) and np.all(r_qdd == 0.0), topic
+            assert np.all(np.isfinite(r_q)), topic
         if topic == c.LEG_COMMAND.name:
             # gait_player holds its last input: a recent state's measured positions
             held = [
