@@ -110,7 +110,9 @@ class HumanWalkSetup:
     human25's foot width and CoM model (upper body in its walking posture) instead of
     robian16's; foot_roll: share [-] of the loaded sole's world roll added to its ankle roll
     target (FootRollCompensation); upper_swing: scale [-] of the upper-body laws' motion about
-    their posture at the launching stage's start (1: the human laws).
+    their posture at the launching stage's start (1: the human laws); kinematic_velocity: the
+    DCM's CoM velocity from leg kinematics (KinematicComVelocity) instead of differencing the
+    planned-foothold odometry.
     """
 
     ankle_dcm: float = 0.0
@@ -120,6 +122,7 @@ class HumanWalkSetup:
     human_plan: bool = False
     foot_roll: float = 0.0
     upper_swing: float = 1.0
+    kinematic_velocity: bool = False
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("ankle_dcm", 0.0, 10.0), ("foot_roll", 0.0, 1.0),
@@ -326,6 +329,10 @@ class HumanBalanceController:
         from robian_control.balance import BalanceController, LegStrategyGains, PatternReference
 
         self.setup = setup
+        extra = {}
+        if setup.kinematic_velocity:
+            BalanceController = _kinematic_velocity_controller(BalanceController)  # noqa: N806
+            extra["com_velocity"] = KinematicComVelocity(setup.legs.get("com_cutoff_hz", 15.0), dt)
         self.inner = BalanceController(
             kinematics,
             PatternReference(leg_laws, kinematics.sole_from_ankle),
@@ -333,6 +340,7 @@ class HumanBalanceController:
             dt=dt,
             enabled=False,  # no moving masses on the manikin
             legs=LegStrategyGains(ankle_dcm=setup.ankle_dcm, mass=mass, **setup.legs),
+            **extra,
         )
         self.feet = (
             FootRollCompensation(kinematics, setup.foot_roll) if setup.foot_roll > 0 else None
@@ -385,6 +393,69 @@ class HumanBalanceController:
             for name, off in self.feet.offsets(joint_names, q, imu_quat_wxyz, load).items():
                 out.leg_offsets[name] = out.leg_offsets.get(name, 0.0) + off
         return out
+
+
+def _kinematic_velocity_controller(base):
+    """A subclass of balance.BalanceController (base) whose DCM uses the CoM velocity from
+    leg kinematics (KinematicComVelocity) instead of differencing the odometry's CoM."""
+
+    class _Controller(base):
+        def __init__(self, *a, com_velocity: KinematicComVelocity, **k):
+            super().__init__(*a, **k)
+            self.kin_velocity = com_velocity
+            self._wrenches = None
+
+        def update(self, t, joint_names, q, imu_quat_wxyz, foot_wrenches, *rest):
+            self._wrenches = foot_wrenches
+            return super().update(t, joint_names, q, imu_quat_wxyz, foot_wrenches, *rest)
+
+        def _dcm_error(self, t, com, com_vel):
+            v = self.kin_velocity.update(self.kin, self._wrenches)
+            return super()._dcm_error(t, com, v)
+
+    return _Controller
+
+
+class KinematicComVelocity:
+    """The CoM velocity [m/s] from the legs: the rate of the CoM seen from each loaded sole
+    (FootKinematics, world axes from the IMU), averaged by the feet's loads.
+
+    The planned-foothold odometry puts each loaded foot at its planned spot; human25's feet
+    land centimetres off them, so while the load moves between the feet (double support, a
+    landing foot's bounce) the CoM estimate jumps by the feet's offset times the change of
+    load share, and its difference quotient is a velocity of metres per second for a few
+    ms, which the 15 Hz low-pass spreads into a DCM error of +/-5 cm that turns the ankle
+    strategy over at each landing (measured). Seen from one sole over two ticks the CoM has
+    no such jump (the sole does not move while loaded). Only feet loaded in both ticks count;
+    with none, the last velocity stands. cutoff_hz: low-pass [Hz]; dt: control period [s].
+    """
+
+    def __init__(self, cutoff_hz: float, dt: float, threshold_n: float = 30.0):
+        from robian_control.zmp import LowPass
+
+        self.lowpass = LowPass(cutoff_hz, dt)
+        self.dt, self.threshold = float(dt), float(threshold_n)
+        self._prev: dict[str, np.ndarray] = {}
+        self.v = np.zeros(3)
+
+    def update(self, kinematics, foot_wrenches) -> np.ndarray:
+        """The filtered velocity (3,) [m/s] after this tick (kinematics: the FootKinematics
+        whose sole_poses and com_offset this tick's controller update has just called)."""
+        d = kinematics.data
+        com = d.subtree_com[kinematics._pelvis]
+        rel = {s: com - d.site_xpos[i] for s, i in kinematics._sites.items()}
+        num, den = np.zeros(3), 0.0
+        for s, r in rel.items():
+            w = max(0.0, float(foot_wrenches[s][2]))
+            if w > self.threshold and s in self._prev:
+                num += w * (r - self._prev[s]) / self.dt
+                den += w
+        self._prev = {
+            s: r.copy() for s, r in rel.items() if float(foot_wrenches[s][2]) > self.threshold
+        }
+        if den > 0.0:
+            self.v = self.lowpass(num / den)
+        return self.v
 
 
 def human_controller(

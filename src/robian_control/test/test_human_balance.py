@@ -124,3 +124,31 @@ def test_human_controller_adds_foot_roll_and_holds_through_a_bounce():
     assert core.update(0.002, names, q, quat, air) is out
     again = core.update(0.004, names, q, quat, feet)
     assert again is not out and again.leg_offsets.keys() == out.leg_offsets.keys()
+
+
+def test_kinematic_com_velocity_ignores_where_the_feet_are_and_follows_the_legs(kinematics):
+    # The CoM velocity seen from the loaded soles: a load moving from one foot to the other
+    # with the legs still is no motion (the planned-foothold odometry's CoM jumps then by
+    # the feet's offsets from the plan), a bending knee under a loaded foot is.
+    from robian_control.human_balance import KinematicComVelocity
+
+    dt = 0.002
+    names = contract.LEG_JOINTS
+    q = np.zeros(len(names))
+    quat = np.array([1.0, 0.0, 0.0, 0.0])
+    vel = KinematicComVelocity(cutoff_hz=1e4, dt=dt)  # low-pass nearly open
+    for k, left in enumerate((240.0, 200.0, 120.0, 40.0, 0.0)):
+        kinematics.sole_poses(names, q, quat)
+        kinematics.com_offset()
+        v = vel.update(kinematics, {"left": [0, 0, left], "right": [0, 0, 240.0 - left]})
+        assert np.allclose(v, 0.0, atol=1e-9), (k, v)
+    # the right knee bends under the right foot alone: the CoM moves relative to that sole
+    before = kinematics.sole_poses(names, q, quat)
+    rel0 = kinematics.com_offset() - before["right"][0]
+    q2 = q.copy()
+    q2[names.index("right_knee_pitch")] = 0.01
+    after = kinematics.sole_poses(names, q2, quat)
+    rel1 = kinematics.com_offset() - after["right"][0]
+    v = vel.update(kinematics, {"left": [0, 0, 0.0], "right": [0, 0, 240.0]})
+    assert np.linalg.norm(v) > 0.1 * np.linalg.norm((rel1 - rel0) / dt) > 0.0
+    assert float(np.dot(v, rel1 - rel0)) > 0.0
