@@ -35,7 +35,8 @@ steps (0.20 m: 3.4 s; 0.22 m: 6.1 s).
 In the node graph (`robian walk --scenario human --setup balanced`: zmp_controller runs
 HumanBalanceController, gait_player human_player; human_walk runs the same reactions through
 robian_control.composed) the balanced walk stands the whole schedule (7.0 s, 1.02 m, max
-pelvis tilt 3.8 deg, foot slip <= 14 mm; run on with --duration it still stands at 12 s)
+pelvis tilt 3.8 deg, foot slip <= 14 mm; run on with --duration it still stands at 12 s;
+session 4b's setup below: 1.03 m, 4.3 deg, 11.9 mm, 12 s)
 with the stop's ZMP reference behind the soles' centres (WalkParams.stop_zmp_back 0.03 m in
 the closing step's single support, stand_zmp_back 0.02 m in the standing after it). Why:
 the anthropometric foot carries load rigidly from the heel row to the forefoot row (6-66 %
@@ -56,12 +57,30 @@ says "NOT standing still" at 7.0 s); run on, the rocking decays (pelvis lateral 
 0.13 / 0.06 / 0.013 m/s over 6-7 / 7-8 / 8-9 s, still from 9 s on); without the leg
 strategies after 5.6 s it falls at 6.4 s.
 
-Still sensitive: the walk before the stop. Other gains changed by 5 % (ankle DCM, pelvis
-attitude, foot roll, upper swing; 9 s runs) stand in 3 of 8 (ankle DCM 1.425: 7.33 s,
+Still sensitive (session 4, ankle DCM 1.5 on the odometry velocity): the walk before the
+stop. Other gains changed by 5 % (ankle DCM, pelvis attitude, foot roll, upper swing; 9 s
+runs) stand in 3 of 8 (ankle DCM 1.425: 7.33 s,
 1.575: 5.82 s; foot roll 0.475: 5.84 s, sideways: the lateral DCM leaves the stance foot
 before the closing step lifts and the closing foot never lands), by 10 % in 1 of 8 (4.8-6.2
 s: the CoM lags (stalls at 4.8 s, falls backward) or runs ahead, or the pelvis rolls over
 the stance foot's edge in the cycles).
+
+Session 4b, the DCM estimate (robustness sweep: the nominal and the 8 single-gain +/-10 %
+variations of ankle DCM, pelvis attitude, foot roll, upper swing, 9 s runs of
+robian_control.human_walk; "n/8" = variations standing the 9 s). BALANCED now takes the
+CoM velocity of its DCM from leg kinematics (kinematic_velocity, KinematicComVelocity)
+instead of differencing the planned-foothold odometry, with the ankle DCM gain 1.2 and the
+stop's ZMP 25 mm back: 5/8 (before: ankle DCM 1.5 on the odometry's velocity, stop 30 mm:
+0/8, falls 5.2-6.2 s). Left falling: ankle DCM 1.08 (5.90 s, the CoM lags, 0.70 m walked),
+1.32 (5.80 s, sideways) and foot roll 0.55 (5.73 s, sideways). By 5 %: 5/8 (before 3/8);
+falling: ankle DCM 1.14 / 1.26 (6.38 / 6.28 s) and pelvis attitude 0.76 (6.33 s), all
+sideways in the stop (not monotonic: 0.72 stands). Measured on
+the way (kinematic velocity, ankle DCM 1.2 unless said): stop 30 mm 4/8; stop 40 mm 4/8;
+stop 20 mm 5/8 (the same three fall); stop 15 mm 0/8 with the nominal falling forward at
+6.46 s (the stop's cliff, hence 25 mm); ankle DCM 1.1 / 1.3: the nominal falls (1/8 each):
+the ankle gain stays the narrow one; pelvis attitude 0.7: 2/8; foot roll 0.45: 4/8 (stop 20
+mm: 4/8); com_cutoff_hz 8: 4/8, 25: 5/8 but the nominal falls, 20 (stop 20 mm): 3/8;
+dcm_clip 0.08: 3/8, 0.03: 1/8, both with the nominal falling.
 
 Tried in the graph and not kept (each against BALANCED's 6.16 s before the hold of
 HumanBalanceController): anchored odometry (4.8 s; with the references following the feet
@@ -139,11 +158,14 @@ class HumanWalkSetup:
 
 #: The measured setup (robian walk --scenario human --setup balanced, or
 #: robian_control.human_walk --pattern retargeted --setup balanced): the manikin walks the
-#: whole schedule (7.0 s, 1.02 m, max pelvis tilt 3.8 deg) and still stands at 12 s (ankle
+#: whole schedule (7.0 s, 1.03 m, max pelvis tilt 4.3 deg) and still stands at 12 s (ankle
 #: DCM alone: 3.41 s, sideways). Without the stop's ZMP offsets it fell at 5.96 s, forward.
 #: The walk before the stop stays sensitive to the other gains (module docstring).
 BALANCED = HumanWalkSetup(
-    ankle_dcm=1.5,
+    # the DCM from the leg-kinematic CoM velocity, gains retuned on it (module docstring:
+    # 5 of 8 single-gain +/-10 % variations stand, against 0 of 8 on the odometry's velocity)
+    kinematic_velocity=True,
+    ankle_dcm=1.2,
     legs={"pelvis_attitude": 0.8},
     # the swing it was measured with (robian16's default until its late-landing swing, which
     # here falls at 3.94 s)
@@ -153,9 +175,9 @@ BALANCED = HumanWalkSetup(
         "lift_exponents": (3.0, 5.0),
         "clearance": 0.05,
         # the stop's ZMP reference behind the soles' centres, over the rigid part of the
-        # anthropometric foot (module docstring): 30 mm in the closing step's single support,
-        # 20 mm in the standing after it
-        "stop_zmp_back": 0.03,
+        # anthropometric foot (module docstring): 25 mm in the closing step's single support
+        # (30 mm on the odometry's velocity), 20 mm in the standing after it
+        "stop_zmp_back": 0.025,
         "stand_zmp_back": 0.02,
     },
     options={"knee_max": 0.8},
