@@ -80,7 +80,9 @@ stop 20 mm 5/8 (the same three fall); stop 15 mm 0/8 with the nominal falling fo
 6.46 s (the stop's cliff, hence 25 mm); ankle DCM 1.1 / 1.3: the nominal falls (1/8 each):
 the ankle gain stays the narrow one; pelvis attitude 0.7: 2/8; foot roll 0.45: 4/8 (stop 20
 mm: 4/8); com_cutoff_hz 8: 4/8, 25: 5/8 but the nominal falls, 20 (stop 20 mm): 3/8;
-dcm_clip 0.08: 3/8, 0.03: 1/8, both with the nominal falling.
+dcm_clip 0.08: 3/8, 0.03: 1/8, both with the nominal falling; with BALANCED, step width
+0.15 / 0.13 m: 1/8 / 0/8 (the nominal falls); the kinematic velocity not differenced across
+a skipped bounce tick: 5/8, the same falls within 0.01 s.
 
 Tried in the graph and not kept (each against BALANCED's 6.16 s before the hold of
 HumanBalanceController): anchored odometry (4.8 s; with the references following the feet
