@@ -82,7 +82,9 @@ the ankle gain stays the narrow one; pelvis attitude 0.7: 2/8; foot roll 0.45: 4
 mm: 4/8); com_cutoff_hz 8: 4/8, 25: 5/8 but the nominal falls, 20 (stop 20 mm): 3/8;
 dcm_clip 0.08: 3/8, 0.03: 1/8, both with the nominal falling; with BALANCED, step width
 0.15 / 0.13 m: 1/8 / 0/8 (the nominal falls); the kinematic velocity not differenced across
-a skipped bounce tick: 5/8, the same falls within 0.01 s.
+a skipped bounce tick: 5/8, the same falls within 0.01 s; BALANCED at ankle DCM 1.15 /
+1.25: the nominal falls (0/8, 1/8). So the ankle DCM gain is still a spike (1.2 stands,
+1.14-1.15 and 1.25-1.26 fall): the gain in robustness is in the other three gains.
 
 Tried in the graph and not kept (each against BALANCED's 6.16 s before the hold of
 HumanBalanceController): anchored odometry (4.8 s; with the references following the feet
