@@ -165,3 +165,32 @@ def test_single_threaded_executor_graph_gives_the_same_bag(bags, tmp_path):
     for t in sorted(topics):
         ma, mb = _compared(a, t), _compared(b, t)
         assert ma == mb, f"{t}: the SingleThreadedExecutor graph's bag differs"
+
+
+def test_controllers_in_one_process_give_the_same_bag(bags, tmp_path):
+    """gse_node, zmp_controller and gait_player hosted by one `controllers` process
+    (robian walk --controllers-in-one-process, each node with its section of a params file):
+    still over DDS, the same bag, sequence numbers included, as the composed run."""
+    hosted = tmp_path / "hosted"
+    _walk(hosted, "--controllers-in-one-process")
+    logs = hosted.parent / f"{hosted.name}.logs"
+    assert (logs / "controllers.log").exists() and not (logs / "gait_player.log").exists()
+    _, composed = bags
+    (a, _), (b, _) = _messages(hosted), _messages(composed)
+    topics = set(a) - EXCLUDED
+    assert topics == set(b) - EXCLUDED
+    assert len(a[contract.JOINT_STATES.name]) == round(DURATION * contract.CONTROL_RATE_HZ) + 1
+    for t in sorted(topics):
+        ma, mb = _compared(a, t), _compared(b, t)
+        assert ma == mb, f"{t}: the hosted controllers' bag differs"
+
+
+def test_controllers_reject_unknown_nodes():
+    from robian_control.controllers import main, parse_nodes
+
+    assert parse_nodes("gse_node, gait_player") == ["gse_node", "gait_player"]
+    for bad in ("", "gse_node,gse_node", "sim_node"):
+        with pytest.raises(ValueError, match="--nodes"):
+            parse_nodes(bad)
+    assert main(["controllers", "--nodes", "nonsense"]) == 2
+    assert main(["controllers"]) == 2

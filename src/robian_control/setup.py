@@ -31,6 +31,7 @@ setup(
             # executables: "<name> = <module>:main"
             "gait_player = robian_control.gait_player:main",
             "zmp_controller = robian_control.zmp_controller:main",
+            "controllers = robian_control.controllers:main",
         ],
     },
 )

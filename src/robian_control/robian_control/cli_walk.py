@@ -306,7 +306,40 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         nodes.append(
             ("torso_wrench", [str(find_executable("robian_sim", "torso_wrench")), *ros_args(tw)])
         )
+    if getattr(args, "controllers_in_one_process", False):
+        nodes = host_controllers(nodes, out.parent / f"{out.name}.logs")
     return nodes
+
+
+def host_controllers(
+    nodes: list[tuple[str, list[str]]], logs: Path
+) -> list[tuple[str, list[str]]]:
+    """The graph with its controller nodes in one `controllers` process (at the first one's
+    place), each node's parameters in its section of logs/controllers.params.yaml."""
+    import yaml
+
+    from robian_control.controllers import NODE_NAMES
+
+    hosted = [(name, cmd) for name, cmd in nodes if name in NODE_NAMES]
+    if not hosted:
+        return nodes
+    sections = {}
+    for name, cmd in hosted:
+        params = {}
+        for a, b in zip(cmd, cmd[1:], strict=False):
+            if a == "-p":  # ros_args' "name:=value", value as YAML (the -p parser's syntax)
+                key, _, value = b.partition(":=")
+                params[key] = yaml.safe_load(value)
+        sections[name] = {"ros__parameters": params}
+    logs.mkdir(parents=True, exist_ok=True)
+    path = logs / "controllers.params.yaml"
+    path.write_text(yaml.safe_dump(sections, sort_keys=False))
+    names = ",".join(name for name, _ in hosted)
+    exe = str(find_executable("robian_control", "controllers"))
+    cmd = [exe, "--nodes", names, "--ros-args", "--params-file", str(path)]
+    first = next(i for i, (name, _) in enumerate(nodes) if name in NODE_NAMES)
+    rest = [(name, c) for name, c in nodes if name not in NODE_NAMES]
+    return rest[:first] + [("controllers", cmd)] + rest[first:]
 
 
 def replay_command(bag: Path, model: str, clock: str, readers: int) -> list[str]:
@@ -400,6 +433,12 @@ def parse_args(argv: list[str], prog: str = "robian walk") -> argparse.Namespace
         default=5.0,
         metavar="S",
         help="external robot: abort after this long [s wall] without /joint_states",
+    )
+    p.add_argument(
+        "--controllers-in-one-process",
+        action="store_true",
+        help="gse_node, zmp_controller and gait_player in one process on one executor "
+        "(robian_control.controllers), still over DDS: the same bag, fewer process hops",
     )
     p.add_argument(
         "--composed",

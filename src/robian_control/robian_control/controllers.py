@@ -1,0 +1,104 @@
+"""controllers: several controller nodes in one process, on one rclpy executor.
+
+    ros2 run robian_control controllers --nodes gse_node,zmp_controller,gait_player \\
+        --ros-args --params-file PARAMS.yaml
+
+The nodes are the same classes their own executables run (gse_node, zmp_controller,
+gait_player), each named as usual and reading its own section of the params file (node
+name -> ros__parameters), talking over DDS as before: every topic, QoS and message is the
+same, so a bag is the same. What changes is the transport between them: in the lockstep
+chain sim_node -> gse_node -> zmp_controller -> gait_player -> sim_node each hop between
+processes costs a process wake-up on the other core (0.4-1.6 ms per hop measured with
+bench/tick_timeline.py, where the reactions cost 0.15-0.45 ms); on one EventsExecutor the
+next reaction runs in the same thread as soon as the message is handed over (DESIGN 8:
+0.18 ms round trip in one process against 0.36 between two). It is a component container
+in the ROS 2 sense, for rclpy nodes. `robian walk --controllers-in-one-process` uses it.
+
+The process ends, as each node's own main would, when every hosted node has seen the run
+end (node.finished), after their publishers' last messages are acknowledged; exit 2 with
+one line on stderr for a bad parameter or node name.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Iterable
+
+from robian_msgs_py.lifecycle import make_executor
+from robian_msgs_py.publishing import flush
+
+
+def _hosted() -> dict[str, tuple[Callable[[], object], Callable[[object], Iterable]]]:
+    """Node name -> (node class, its publishers to flush at the end), as each main has it."""
+    from robian_control.gait_player import GaitPlayerNode
+    from robian_control.zmp_controller import ZmpControllerNode
+    from robian_gse.gse_node import NODE_NAME, GseNode
+
+    return {
+        NODE_NAME: (GseNode, lambda n: (n.pub_cmd, n.pub_diag)),
+        "zmp_controller": (ZmpControllerNode, lambda n: n.pubs.values()),
+        "gait_player": (GaitPlayerNode, lambda n: [*n.pubs.values(), n.pub_diag]),
+    }
+
+
+#: The nodes this container can host, in the lockstep chain's order.
+NODE_NAMES = ("gse_node", "zmp_controller", "gait_player")
+
+
+def parse_nodes(text: str) -> list[str]:
+    """The --nodes list ("a,b,c"); ValueError naming a bad or repeated node."""
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise ValueError(f"--nodes is empty; allowed: {', '.join(NODE_NAMES)}")
+    for n in names:
+        if n not in NODE_NAMES:
+            raise ValueError(f"--nodes: unknown node {n!r}; allowed: {', '.join(NODE_NAMES)}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"--nodes names a node twice: {text!r}")
+    return names
+
+
+def main(args: list[str] | None = None) -> int:
+    """Host the --nodes on one executor until the run ends; the process exit status."""
+    import rclpy
+    from rclpy.utilities import remove_ros_args
+
+    argv = list(sys.argv if args is None else args)
+    own = remove_ros_args(argv)[1:]
+    try:
+        if len(own) != 2 or own[0] != "--nodes":
+            raise ValueError(
+                "usage: controllers --nodes NAME[,NAME...] [--ros-args --params-file FILE]"
+            )
+        names = parse_nodes(own[1])
+    except ValueError as exc:
+        print(f"controllers: error: {exc}", file=sys.stderr)
+        return 2
+    hosted = _hosted()
+    rclpy.init(args=argv)
+    nodes: list = []
+    try:
+        for name in names:
+            nodes.append(hosted[name][0]())
+        executor = make_executor()  # $ROBIAN_EXECUTOR, as each node's own process
+        for node in nodes:
+            executor.add_node(node)
+        while rclpy.ok() and not all(node.finished for node in nodes):
+            executor.spin_once(timeout_sec=0.1)
+        for name, node in zip(names, nodes, strict=False):
+            flush(hosted[name][1](node))
+    except KeyboardInterrupt:
+        pass
+    except (ValueError, KeyError) as exc:
+        print(f"controllers: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
