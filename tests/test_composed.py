@@ -157,14 +157,19 @@ def test_single_threaded_executor_graph_gives_the_same_bag(bags, tmp_path):
     included, as the composed run."""
     events = tmp_path / "single"
     _walk(events, env={"ROBIAN_EXECUTOR": "single"})
-    _, composed = bags
-    (a, _), (b, _) = _messages(events), _messages(composed)
+    _assert_same_bag(events, bags[1], "the SingleThreadedExecutor graph's bag")
+
+
+def _assert_same_bag(bag: Path, composed: Path, what: str) -> None:
+    """bag has every tick and, topic by topic, the composed bag's messages (sequence
+    numbers included; log times but for RECEPTION_LOGGED topics)."""
+    (a, _), (b, _) = _messages(bag), _messages(composed)
     topics = set(a) - EXCLUDED
     assert topics == set(b) - EXCLUDED
     assert len(a[contract.JOINT_STATES.name]) == round(DURATION * contract.CONTROL_RATE_HZ) + 1
     for t in sorted(topics):
         ma, mb = _compared(a, t), _compared(b, t)
-        assert ma == mb, f"{t}: the SingleThreadedExecutor graph's bag differs"
+        assert ma == mb, f"{t}: {what} differs"
 
 
 def test_controllers_in_one_process_give_the_same_bag(bags, tmp_path):
@@ -175,14 +180,7 @@ def test_controllers_in_one_process_give_the_same_bag(bags, tmp_path):
     _walk(hosted, "--controllers-in-one-process")
     logs = hosted.parent / f"{hosted.name}.logs"
     assert (logs / "controllers.log").exists() and not (logs / "gait_player.log").exists()
-    _, composed = bags
-    (a, _), (b, _) = _messages(hosted), _messages(composed)
-    topics = set(a) - EXCLUDED
-    assert topics == set(b) - EXCLUDED
-    assert len(a[contract.JOINT_STATES.name]) == round(DURATION * contract.CONTROL_RATE_HZ) + 1
-    for t in sorted(topics):
-        ma, mb = _compared(a, t), _compared(b, t)
-        assert ma == mb, f"{t}: the hosted controllers' bag differs"
+    _assert_same_bag(hosted, bags[1], "the hosted controllers' bag")
 
 
 def test_controllers_reject_unknown_nodes():
