@@ -22,22 +22,19 @@ one line on stderr for a bad parameter or node name.
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Iterable
 
-from robian_msgs_py.lifecycle import make_executor
-from robian_msgs_py.publishing import flush
+from robian_msgs_py.lifecycle import HostedNode, host_until_finished, make_executor
 
 
-def _hosted() -> dict[str, tuple[Callable[[], object], Callable[[object], Iterable]]]:
-    """Node name -> (node class, its publishers to flush at the end), as each main has it."""
-    from robian_control.gait_player import GaitPlayerNode
-    from robian_control.zmp_controller import ZmpControllerNode
-    from robian_gse.gse_node import NODE_NAME, GseNode
+def _hosted() -> dict[str, HostedNode]:
+    """Node name -> how its own process hosts it (each node module's HOSTED)."""
+    from robian_control import gait_player, zmp_controller
+    from robian_gse import gse_node
 
     return {
-        NODE_NAME: (GseNode, lambda n: (n.pub_cmd, n.pub_diag)),
-        "zmp_controller": (ZmpControllerNode, lambda n: n.pubs.values()),
-        "gait_player": (GaitPlayerNode, lambda n: [*n.pubs.values(), n.pub_diag]),
+        gse_node.NODE_NAME: gse_node.HOSTED,
+        "zmp_controller": zmp_controller.HOSTED,
+        "gait_player": gait_player.HOSTED,
     }
 
 
@@ -60,7 +57,6 @@ def parse_nodes(text: str) -> list[str]:
 
 def main(args: list[str] | None = None) -> int:
     """Host the --nodes on one executor until the run ends; the process exit status."""
-    import rclpy
     from rclpy.utilities import remove_ros_args
 
     argv = list(sys.argv if args is None else args)
@@ -75,29 +71,8 @@ def main(args: list[str] | None = None) -> int:
         print(f"controllers: error: {exc}", file=sys.stderr)
         return 2
     hosted = _hosted()
-    rclpy.init(args=argv)
-    nodes: list = []
-    try:
-        for name in names:
-            nodes.append(hosted[name][0]())
-        executor = make_executor()  # $ROBIAN_EXECUTOR, as each node's own process
-        for node in nodes:
-            executor.add_node(node)
-        while rclpy.ok() and not all(node.finished for node in nodes):
-            executor.spin_once(timeout_sec=0.1)
-        for name, node in zip(names, nodes, strict=False):
-            flush(hosted[name][1](node))
-    except KeyboardInterrupt:
-        pass
-    except (ValueError, KeyError) as exc:
-        print(f"controllers: error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    # one executor for all: $ROBIAN_EXECUTOR's (alone, gse_node always takes the events one)
+    return host_until_finished([hosted[n] for n in names], "controllers", argv, make_executor)
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ from robian_control.player_tick import GaitPlayerTick
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
-from robian_msgs_py.lifecycle import executor_kind, make_executor, run_until_finished
+from robian_msgs_py.lifecycle import HostedNode, executor_kind, host_until_finished, make_executor
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
@@ -159,15 +159,13 @@ class GaitPlayerNode(Node):
             self.finished = True
 
 
+#: gait_player as a process hosts it (its own main, robian_control.controllers)
+HOSTED = HostedNode(GaitPlayerNode, lambda node: [*node.pubs.values(), node.pub_diag])
+
+
 def main(args: list[str] | None = None) -> int:
     """Start gait_player; spin until the run is done or Ctrl-C."""
-    return run_until_finished(
-        GaitPlayerNode,
-        "gait_player",
-        lambda node: [*node.pubs.values(), node.pub_diag],
-        args,
-        make_executor=make_executor,
-    )
+    return host_until_finished([HOSTED], "gait_player", args, make_executor)
 
 
 if __name__ == "__main__":

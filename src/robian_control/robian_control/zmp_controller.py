@@ -36,7 +36,7 @@ from robian_control.zmp_tick import HUMAN_INPUTS, INPUTS, ZmpTick, build_balance
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
-from robian_msgs_py.lifecycle import executor_kind, make_executor, run_until_finished
+from robian_msgs_py.lifecycle import HostedNode, executor_kind, host_until_finished, make_executor
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
@@ -234,15 +234,13 @@ class ZmpControllerNode(Node):
             self._diagnostics(stamp=stamp)
 
 
+#: zmp_controller as a process hosts it (its own main, robian_control.controllers)
+HOSTED = HostedNode(ZmpControllerNode, lambda node: node.pubs.values())
+
+
 def main(args: list[str] | None = None) -> int:
     """Start zmp_controller; spin until the run is done or Ctrl-C."""
-    return run_until_finished(
-        ZmpControllerNode,
-        "zmp_controller",
-        lambda node: node.pubs.values(),
-        args,
-        make_executor=make_executor,
-    )
+    return host_until_finished([HOSTED], "zmp_controller", args, make_executor)
 
 
 if __name__ == "__main__":

@@ -27,14 +27,13 @@ import time
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from robian_gse.gse_tick import NODE_NAME, GseTick, build_gse, default_parameters
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
-from robian_msgs_py.lifecycle import run_until_finished
+from robian_msgs_py.lifecycle import HostedNode, host_until_finished, make_executor
 from robian_msgs_py.publishing import (
     create_contract_publisher,
     declare_expected_readers,
@@ -172,25 +171,14 @@ class GseNode(Node):
         return values
 
 
-def _executor():
-    try:
-        from rclpy.experimental import EventsExecutor
-
-        return EventsExecutor()
-    except ImportError:  # older rclpy: the standard executor works, only slower
-        return SingleThreadedExecutor()
+#: gse_node as a process hosts it (its own main, robian_control.controllers)
+HOSTED = HostedNode(GseNode, lambda node: (node.pub_cmd, node.pub_diag), flush_timeout_s=2.0)
 
 
 def main(args: list[str] | None = None) -> int:
-    """Start gse_node; spin until the run is done (or Ctrl-C)."""
-    return run_until_finished(
-        GseNode,
-        NODE_NAME,
-        lambda node: (node.pub_cmd, node.pub_diag),
-        args,
-        make_executor=_executor,
-        flush_timeout_s=2.0,
-    )
+    """Start gse_node; spin until the run is done (or Ctrl-C). Its own process always takes
+    rclpy's EventsExecutor (SingleThreadedExecutor where rclpy has none)."""
+    return host_until_finished([HOSTED], NODE_NAME, args, lambda: make_executor("events"))
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""The main() of a controller node: init, spin until the run ends, flush, shut down.
+"""The main() of a controller node (or of several hosted in one process: host_until_finished):
+init, spin until the run ends, flush, shut down.
 
 A controller (gait_player, gse_node, zmp_controller) lives as long as the run:
 it spins until /robian/run_state says done or aborted (node.finished), lets
@@ -11,7 +12,8 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
 
 from robian_msgs_py.publishing import flush
 
@@ -54,6 +56,17 @@ def make_executor(kind: str | None = None):
     return SingleThreadedExecutor()
 
 
+@dataclass(frozen=True)
+class HostedNode:
+    """One node as a process runs it: make_node builds it (after rclpy.init); publishers
+    gives the node's publishers to flush before leaving, each waited for up to
+    flush_timeout_s [s]."""
+
+    make_node: Callable[[], object]
+    publishers: Callable[[object], Iterable]
+    flush_timeout_s: float = 3.0
+
+
 def run_until_finished(
     make_node: Callable[[], object],
     name: str,
@@ -69,28 +82,49 @@ def run_until_finished(
     after rclpy.init (default: the global one of rclpy.spin_once); flush_timeout_s:
     wait per publisher [s].
     """
+    return host_until_finished(
+        [HostedNode(make_node, publishers, flush_timeout_s)], name, args, make_executor
+    )
+
+
+def host_until_finished(
+    hosted: Sequence[HostedNode],
+    name: str,
+    args: list[str] | None = None,
+    make_executor: Callable[[], object] | None = None,
+) -> int:
+    """Run the hosted nodes in this process, on one executor, until every one is finished;
+    returns the process exit status (0; 2 with one line on stderr, prefixed with name, for a
+    bad parameter). make_executor: builds the rclpy executor after rclpy.init (None: the
+    global one of rclpy.spin_once, for a single node only).
+    """
     import rclpy
 
+    if make_executor is None and len(hosted) != 1:
+        raise TypeError(f"{name}: {len(hosted)} nodes need an executor (make_executor)")
     rclpy.init(args=args)
-    node = None
+    nodes: list = []
     try:
-        node = make_node()
+        for h in hosted:
+            nodes.append(h.make_node())
         if make_executor is None:
-            while rclpy.ok() and not node.finished:
-                rclpy.spin_once(node, timeout_sec=0.1)
+            while rclpy.ok() and not nodes[0].finished:
+                rclpy.spin_once(nodes[0], timeout_sec=0.1)
         else:
             executor = make_executor()
-            executor.add_node(node)
-            while rclpy.ok() and not node.finished:
+            for node in nodes:
+                executor.add_node(node)
+            while rclpy.ok() and not all(node.finished for node in nodes):
                 executor.spin_once(timeout_sec=0.1)
-        flush(publishers(node), flush_timeout_s)
+        for h, node in zip(hosted, nodes, strict=True):
+            flush(h.publishers(node), h.flush_timeout_s)
     except KeyboardInterrupt:
         pass
     except (ValueError, KeyError) as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         return 2
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
