@@ -291,7 +291,9 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
 
     sim_params["expected_readers"] = (
         [f"{t.name}:{readers(t)}" for t in two]
-        + [f"{c.CLOCK.name}:1", f"{c.ODOM.name}:1"]
+        # the recorder's /robot_description reader matched before the latched model goes
+        # out: matched late, it got it after the first ticks' /clock (a later log time)
+        + [f"{c.CLOCK.name}:1", f"{c.ODOM.name}:1", f"{c.ROBOT_DESCRIPTION.name}:1"]
         + ([f"{c.TORSO_WRENCH_IN_WALK.name}:1"] if model == "human25" else [])
     )
     if robot == "sim":
