@@ -262,6 +262,9 @@ def test_controller_restarted_in_real_time_resumes(tmp_path, listener):
         walk.wait()
         try:
             restarted.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            log = (tmp_path / "restarted.log").read_text()
+            raise AssertionError(f"gse_node did not leave on 'aborted':\n{log}") from None
         finally:
             if restarted.poll() is None:
                 restarted.kill()

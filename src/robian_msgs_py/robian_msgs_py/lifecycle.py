@@ -117,6 +117,8 @@ def host_until_finished(
             while rclpy.ok() and not all(node.finished for node in nodes):
                 executor.spin_once(timeout_sec=0.1)
         for h, node in zip(hosted, nodes, strict=True):
+            if node.finished:  # says why the process leaves, on its log
+                node.get_logger().info("the run has ended: leaving")
             flush(h.publishers(node), h.flush_timeout_s)
     except KeyboardInterrupt:
         pass

@@ -33,21 +33,40 @@ FORCE = [1.5, -2.0, 9.81]
 FRAME = "test_frame"
 
 
-def robian(*args: str, timeout: float = 30.0) -> subprocess.CompletedProcess:
+def robian(*args: str, timeout: float = 90.0) -> subprocess.CompletedProcess:
     """Run `robian args...` to completion; text output."""
     return subprocess.run(
         [str(ROBIAN), *args], capture_output=True, text=True, timeout=timeout, check=False
     )
 
 
-def robian_all(*calls: tuple[str, ...], timeout: float = 40.0) -> list:
+def robian_all(*calls: tuple[str, ...], timeout: float = 90.0) -> list:
     """Run several `robian` calls at once (each a fresh DDS participant, so each
-    pays for discovery: in parallel the test waits for the slowest only)."""
+    pays for discovery: in parallel the test waits for the slowest only).
+
+    timeout [s] only catches a hung call: each verb bounds its own waits (5 s each by
+    default), but three interpreters starting at once on a loaded 2-core machine once
+    took the third past 40 s. A hung call fails with what it printed so far.
+    """
     procs = [spawn(*c) for c in calls]
     results = []
-    for c, proc in zip(calls, procs, strict=True):
-        out, err = proc.communicate(timeout=timeout)
-        results.append(subprocess.CompletedProcess(c, proc.returncode, out, err))
+    try:
+        for c, proc in zip(calls, procs, strict=True):
+            try:
+                out, err = proc.communicate(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                out, err = proc.communicate()
+                raise AssertionError(
+                    f"robian {' '.join(c)} did not exit within {timeout:g} s; "
+                    f"stdout {out!r}, stderr {err!r}"
+                ) from None
+            results.append(subprocess.CompletedProcess(c, proc.returncode, out, err))
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
     return results
 
 
@@ -209,7 +228,7 @@ def test_run_without_a_sourced_environment(probe):
         )
         for c in calls
     ]
-    outs = [p.communicate(timeout=30) for p in procs]
+    outs = [p.communicate(timeout=90) for p in procs]
     assert procs[0].returncode == 0, outs[0][1]
     assert procs[1].returncode != 0
     assert "count" in outs[1][1]
@@ -526,7 +545,7 @@ def test_bad_input_gives_one_line_and_exit_1(talkers):
     # all at once: each waits on its own timeout, the test waits for the slowest
     procs = [(spawn(*args), args, text) for args, text in BAD]
     for proc, args, text in procs:
-        out, err = proc.communicate(timeout=30)
+        out, err = proc.communicate(timeout=90)
         result = subprocess.CompletedProcess(args, proc.returncode, out, err)
         line = one_line_error(result)
         assert line.startswith(f"robian {args[0]}: error: "), line

@@ -331,9 +331,20 @@ class SimNode(Node):
 
         timeout_s [s] is for all publishers together: a reader that was killed never
         acknowledges, and every publisher it was matched with would wait in full.
+        /robian/run_state is waited for first, with a timeout_s of its own: it is what
+        the other nodes leave on, and with a killed reader still matched (until its lease
+        ends) an earlier topic would spend the shared budget, and "aborted" could go down
+        with this process before a controller restarted by hand had it (seen under load).
         """
+        run_state = self.pub[contract.RUN_STATE.name]
+        try:
+            run_state.wait_for_all_acked(rclpy.duration.Duration(seconds=timeout_s))
+        except Exception:  # noqa: BLE001 - best effort at shutdown
+            pass
         deadline = time.monotonic() + timeout_s
         for pub in self.pub.values():
+            if pub is run_state:
+                continue
             left = max(0.05, deadline - time.monotonic())
             try:
                 pub.wait_for_all_acked(rclpy.duration.Duration(seconds=left))
@@ -362,7 +373,7 @@ def main(args: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         if node is not None:
             node.set_run_state("aborted")
-            node.flush(1.0)
+            node.flush(2.0)
         status = 130
     except (ValueError, KeyError) as exc:
         print(f"sim_node: error: {exc}", file=sys.stderr)
