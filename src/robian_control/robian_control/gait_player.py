@@ -101,7 +101,9 @@ class GaitPlayerNode(Node):
             )
             for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND)
         }
-        self.pub_diag = create_contract_publisher(self, contract.DIAGNOSTICS)
+        self.pub_diag = create_contract_publisher(
+            self, rt.stream_topic(contract.DIAGNOSTICS, self.clock_mode)
+        )
         if self.clock_mode == "realtime":
             rt.start_watchdog(self, self.watchdog, self._on_robot_silent, self._state_sub)
         self.finished = False

@@ -105,7 +105,9 @@ class GseNode(Node):
             rt.stream_topic(contract.GSE_COMMAND, self.clock_mode),
             least.get(contract.GSE_COMMAND.name, 0),
         )
-        self.pub_diag = create_contract_publisher(self, contract.DIAGNOSTICS)
+        self.pub_diag = create_contract_publisher(
+            self, rt.stream_topic(contract.DIAGNOSTICS, self.clock_mode)
+        )
         # Wall-clock watchdog (real time): a lockstep simulator that stalls shows up too.
         self.create_timer(0.25, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if self.clock_mode == "realtime":
