@@ -27,6 +27,7 @@ VERBS: dict[str, tuple[str, str]] = {
     "gse": ("robian_gse.cli_gse", "run the GSE against a recorded walk"),
     "analyze": ("robian_gse.cli_analyze", "coupling and equivalence analyses of a bag"),
     "walk": ("robian_control.cli_walk", "run a walk scenario through the node graph"),
+    "study": ("robian_control.cli_study", "does the walk stand when the model changes"),
     "bench": ("robian_control.cli_bench", "benchmarks"),
 }
 

@@ -1,0 +1,237 @@
+"""One-at-a-time parameter studies of a walk: does it still stand when the model changes?
+
+The manikin is parametric (body mass and height, DESIGN section 4) and the contact model has
+its own numbers; a walk tuned at the nominal Robian II (25 kg, 1.10 m) may stand there only.
+A study runs the composed walk graph (robian_control.composed: the same reactions and bits as
+the DDS graph, no bag) once at the nominal parameter file and once per variation, each
+variation changing one numeric leaf of the parameter file (dotted path, e.g. body.mass), and
+tabulates the outcome. Lockstep runs are deterministic, so a table is reproducible bit for
+bit and the runs may go in parallel processes.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from typing import Any
+
+#: The study `robian study` runs without --vary: body mass +/-2 and 4 %, height +/-1 and
+#: 4.5 %, sole friction 0.7-1.0 (the shipped 0.9 is a rubber sole on a hard floor).
+DEFAULT_VARIATIONS: tuple[tuple[str, float], ...] = (
+    ("body.mass", 24.0),
+    ("body.mass", 24.5),
+    ("body.mass", 25.5),
+    ("body.mass", 26.0),
+    ("body.height", 1.05),
+    ("body.height", 1.09),
+    ("body.height", 1.11),
+    ("body.height", 1.15),
+    ("contact.friction", 0.7),
+    ("contact.friction", 0.8),
+    ("contact.friction", 1.0),
+)
+
+
+@dataclass(frozen=True)
+class StudyRow:
+    """One run of a study: the parameter changed (key "" for the nominal) and its value; fell_at_s
+    [s] (None: stood the whole run); sim_s [s] simulated; distance_m / lateral_m: pelvis
+    displacement, forward / left [m]; max_tilt_deg [deg]; model_mass_kg: the compiled
+    model's total mass [kg] (shows that the variation reached the model); wall_s [s]."""
+
+    key: str
+    value: float | None
+    fell_at_s: float | None
+    sim_s: float
+    distance_m: float
+    lateral_m: float
+    max_tilt_deg: float
+    model_mass_kg: float
+    wall_s: float
+
+    @property
+    def outcome(self) -> str:
+        """ "stands" or "fell at T s"."""
+        return "stands" if self.fell_at_s is None else f"fell at {self.fell_at_s:.2f} s"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict for JSON."""
+        return asdict(self) | {"outcome": self.outcome}
+
+
+def parse_variation(text: str) -> list[tuple[str, float]]:
+    """'body.mass=24,26' -> [("body.mass", 24.0), ("body.mass", 26.0)]; ValueError naming
+    the bad part."""
+    key, sep, values = text.partition("=")
+    if not sep or not key or not values:
+        raise ValueError(f"variation {text!r} is not KEY=V1[,V2...] (e.g. body.mass=24,26)")
+    out = []
+    for v in values.split(","):
+        try:
+            x = float(v)
+        except ValueError:
+            raise ValueError(f"variation {text!r}: {v!r} is not a number") from None
+        if not math.isfinite(x):
+            raise ValueError(f"variation {text!r}: {v!r} is not a finite number")
+        out.append((key.strip(), x))
+    return out
+
+
+def numeric_keys(params: dict[str, Any], prefix: str = "") -> list[str]:
+    """Every numeric leaf of a parameter file, as dotted paths (what a study can vary)."""
+    keys = []
+    for k, v in params.items():
+        path = f"{prefix}{k}"
+        if isinstance(v, dict):
+            keys += numeric_keys(v, f"{path}.")
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            keys.append(path)
+    return keys
+
+
+def varied(params: dict[str, Any], key: str, value: float) -> dict[str, Any]:
+    """A copy of params with the numeric leaf `key` (dotted path) set to value, validated as a
+    parameter file (robian_sim.params.validate: ParameterError with the allowed range).
+
+    Raises ValueError naming the key and the keys that exist when key is no numeric leaf.
+    """
+    from robian_sim.params import validate
+
+    allowed = numeric_keys(params)
+    if key not in allowed:
+        raise ValueError(
+            f"{key!r} is no numeric parameter of the parameter file; allowed: "
+            + ", ".join(allowed)
+        )
+    out = copy.deepcopy(params)
+    *sections, leaf = key.split(".")
+    node = out
+    for s in sections:
+        node = node[s]
+    node[leaf] = float(value)
+    validate(out, source=f"{key} = {value:g}")
+    return out
+
+
+def check_variations(params: dict[str, Any], variations: Sequence[tuple[str, float]]) -> None:
+    """Raise (ValueError, ParameterError) for the first variation that params cannot take."""
+    for key, value in variations:
+        varied(params, key, value)
+
+
+def run_variation(
+    scenario: str,
+    params: dict[str, Any],
+    key: str = "",
+    value: float | None = None,
+    duration: float = 9.0,
+    human_setup: str | None = None,
+) -> StudyRow:
+    """One composed walk of scenario ("robian" | "human") with params, until duration [s] or
+    the first fallen tick; key/value only label the row. human_setup: a
+    human_balance.SETUPS name for the human scenario (None: its default, balanced)."""
+    from robian_control.composed import run_composed
+    from robian_control.human_balance import DEFAULT_SETUP
+
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0 s, got {duration}")
+    w: dict[str, Any] = {"p0": None, "tilt": 0.0, "fell": None, "obs": None, "mass": 0.0}
+
+    def tick(sim, obs) -> bool:
+        if w["p0"] is None:
+            w["p0"] = obs.base_pos.copy()
+            w["mass"] = float(sim.model.body_mass.sum())
+        w["obs"] = obs
+        w["tilt"] = max(w["tilt"], math.degrees(sim.base_tilt()))
+        if sim.fallen():
+            w["fell"] = obs.time_ns * 1e-9
+            return True
+        return False
+
+    t0 = time.perf_counter()
+    run = run_composed(
+        None,
+        scenario=scenario,
+        duration=duration,
+        stop_after_fall=-1.0,  # the first fallen tick ends it (tick above)
+        params=params,
+        on_tick=tick,
+        human_setup=(human_setup or DEFAULT_SETUP) if scenario == "human" else None,
+    )
+    if run.status != 0:
+        raise RuntimeError(f"{scenario} walk with {key or 'nominal'} aborted: {run.error}")
+    d = w["obs"].base_pos - w["p0"]
+    return StudyRow(
+        key, value, w["fell"], w["obs"].time_ns * 1e-9, float(d[0]), float(d[1]), w["tilt"],
+        w["mass"], time.perf_counter() - t0,
+    )  # fmt: skip
+
+
+def _run_one(job: tuple) -> StudyRow:
+    scenario, params, key, value, duration, setup = job
+    p = params if not key else varied(params, key, value)
+    return run_variation(scenario, p, key, value, duration, setup)
+
+
+def run_study(
+    scenario: str,
+    variations: Sequence[tuple[str, float]] = DEFAULT_VARIATIONS,
+    params: dict[str, Any] | None = None,
+    duration: float = 9.0,
+    human_setup: str | None = None,
+    jobs: int = 1,
+    progress: Callable[[StudyRow, int, int], None] | None = None,
+) -> list[StudyRow]:
+    """The nominal run and one run per (key, value) variation, in that order.
+
+    params: a loaded parameter file (None: the shipped one); duration [s] per run; jobs:
+    processes running walks at once (>= 1); progress(row, done, total) after each run.
+    Every variation is checked (varied) before any walk starts.
+    """
+    from robian_sim.params import load_params
+
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs}")
+    base = load_params() if params is None else params
+    check_variations(base, variations)  # a bad one fails now, not after an hour of runs
+    work = [(scenario, base, "", None, duration, human_setup)]
+    work += [(scenario, base, k, v, duration, human_setup) for k, v in variations]
+    rows: list[StudyRow | None] = [None] * len(work)
+    done = 0
+    if jobs == 1:
+        for i, job in enumerate(work):
+            rows[i] = _run_one(job)
+            done += 1
+            if progress is not None:
+                progress(rows[i], done, len(work))
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = {pool.submit(_run_one, job): i for i, job in enumerate(work)}
+            for f in as_completed(futures):
+                rows[futures[f]] = f.result()
+                done += 1
+                if progress is not None:
+                    progress(rows[futures[f]], done, len(work))
+    return [r for r in rows if r is not None]
+
+
+def format_table(rows: Sequence[StudyRow]) -> str:
+    """The study as a text table, one run per line."""
+    lines = [
+        f"{'parameter':<22} {'value':>8}  {'outcome':<16} {'forward':>8} {'lateral':>8} "
+        f"{'tilt':>6} {'mass':>7}",
+        f"{'':<22} {'':>8}  {'':<16} {'[m]':>8} {'[m]':>8} {'[deg]':>6} {'[kg]':>7}",
+    ]
+    for r in rows:
+        value = "" if r.value is None else f"{r.value:g}"
+        lines.append(
+            f"{r.key or '(nominal)':<22} {value:>8}  {r.outcome:<16} {r.distance_m:>+8.3f} "
+            f"{r.lateral_m:>+8.3f} {r.max_tilt_deg:>6.1f} {r.model_mass_kg:>7.2f}"
+        )
+    stood = sum(r.fell_at_s is None for r in rows[1:])
+    lines.append(f"variations standing: {stood} of {len(rows) - 1}")
+    return "\n".join(lines)
