@@ -77,6 +77,7 @@ def run_human_walk(
     (human_balance.HumanBalanceController), i.e. `robian walk --scenario human --setup NAME`.
     """
     from robian_control.composed import run_composed
+    from robian_control.study import OutcomeWatch
 
     if ankle_dcm < 0 or not math.isfinite(ankle_dcm):
         raise ValueError(f"ankle_dcm must be a finite number >= 0, got {ankle_dcm}")
@@ -90,38 +91,24 @@ def run_human_walk(
         )
     if duration is not None and not duration > 0:
         raise ValueError(f"duration must be > 0 s, got {duration}")
-    w = {"p0": None, "fell": None, "tilt": 0.0, "obs": None}
-
-    def tick(sim, obs) -> bool:
-        if on_tick is not None:
-            on_tick(obs)
-        if w["p0"] is None:
-            w["p0"] = obs.base_pos.copy()
-        w["obs"] = obs
-        w["tilt"] = max(w["tilt"], math.degrees(sim.base_tilt()))
-        if sim.fallen():
-            w["fell"] = obs.time_ns * 1e-9
-            return True
-        return False
-
+    watch = OutcomeWatch(on_tick)
     run = run_composed(
         None,
         scenario="human",
         pattern=pattern,
         duration=0.0 if duration is None else float(duration),
         gait_source=gait_source,
-        stop_after_fall=-1.0,  # the first fallen tick ends it (tick above)
+        stop_after_fall=-1.0,  # the first fallen tick ends it (OutcomeWatch)
         params=params,
-        on_tick=tick,
+        on_tick=watch,
         human_setup=None if setup == HumanWalkSetup() else setup,
     )
     if run.status != 0:
         raise RuntimeError(f"human walk aborted at tick {run.ticks}: {run.error}")
-    obs = w["obs"]
-    d = obs.base_pos - w["p0"]
+    d = watch.displacement()
     return HumanWalkResult(
-        pattern, setup.ankle_dcm, w["fell"], obs.time_ns * 1e-9, run.ticks, float(d[0]),
-        float(d[1]), w["tilt"],
+        pattern, setup.ankle_dcm, watch.fell_at_s, watch.sim_s, run.ticks, float(d[0]),
+        float(d[1]), watch.max_tilt_deg,
     )  # fmt: skip
 
 

@@ -117,6 +117,46 @@ def varied(params: dict[str, Any], key: str, value: float) -> dict[str, Any]:
     return out
 
 
+class OutcomeWatch:
+    """A composed run's on_tick (robian_control.composed): the outcome figures of a walk, and
+    True on the first fallen tick (which ends the run there).
+
+    After the run: fell_at_s [s] (None: no fall), sim_s [s], displacement() of the pelvis
+    [m] (x forward, y left, z up), max_tilt_deg [deg], model_mass_kg [kg]; on_tick(obs) is
+    called with each observation first (None: nothing).
+    """
+
+    def __init__(self, on_tick: Callable[[Any], None] | None = None) -> None:
+        self.on_tick = on_tick
+        self.p0 = None
+        self.obs = None
+        self.fell_at_s: float | None = None
+        self.max_tilt_deg = 0.0
+        self.model_mass_kg = 0.0
+
+    def __call__(self, sim, obs) -> bool:
+        if self.on_tick is not None:
+            self.on_tick(obs)
+        if self.p0 is None:
+            self.p0 = obs.base_pos.copy()
+            self.model_mass_kg = float(sim.model.body_mass.sum())
+        self.obs = obs
+        self.max_tilt_deg = max(self.max_tilt_deg, math.degrees(sim.base_tilt()))
+        if sim.fallen():
+            self.fell_at_s = obs.time_ns * 1e-9
+            return True
+        return False
+
+    @property
+    def sim_s(self) -> float:
+        """Simulated time of the last tick seen [s]."""
+        return self.obs.time_ns * 1e-9
+
+    def displacement(self):
+        """The pelvis's displacement from the first tick to the last [m] (numpy 3-vector)."""
+        return self.obs.base_pos - self.p0
+
+
 def check_variations(params: dict[str, Any], variations: Sequence[tuple[str, float]]) -> None:
     """Raise (ValueError, ParameterError) for the first variation that params cannot take."""
     for key, value in variations:
@@ -139,35 +179,23 @@ def run_variation(
 
     if not duration > 0:
         raise ValueError(f"duration must be > 0 s, got {duration}")
-    w: dict[str, Any] = {"p0": None, "tilt": 0.0, "fell": None, "obs": None, "mass": 0.0}
-
-    def tick(sim, obs) -> bool:
-        if w["p0"] is None:
-            w["p0"] = obs.base_pos.copy()
-            w["mass"] = float(sim.model.body_mass.sum())
-        w["obs"] = obs
-        w["tilt"] = max(w["tilt"], math.degrees(sim.base_tilt()))
-        if sim.fallen():
-            w["fell"] = obs.time_ns * 1e-9
-            return True
-        return False
-
+    watch = OutcomeWatch()
     t0 = time.perf_counter()
     run = run_composed(
         None,
         scenario=scenario,
         duration=duration,
-        stop_after_fall=-1.0,  # the first fallen tick ends it (tick above)
+        stop_after_fall=-1.0,  # the first fallen tick ends it (OutcomeWatch)
         params=params,
-        on_tick=tick,
+        on_tick=watch,
         human_setup=(human_setup or DEFAULT_SETUP) if scenario == "human" else None,
     )
     if run.status != 0:
         raise RuntimeError(f"{scenario} walk with {key or 'nominal'} aborted: {run.error}")
-    d = w["obs"].base_pos - w["p0"]
+    d = watch.displacement()
     return StudyRow(
-        key, value, w["fell"], w["obs"].time_ns * 1e-9, float(d[0]), float(d[1]), w["tilt"],
-        w["mass"], time.perf_counter() - t0,
+        key, value, watch.fell_at_s, watch.sim_s, float(d[0]), float(d[1]),
+        watch.max_tilt_deg, watch.model_mass_kg, time.perf_counter() - t0,
     )  # fmt: skip
 
 
