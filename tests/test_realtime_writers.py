@@ -18,8 +18,9 @@ from robian_control.gait_player import GaitPlayerNode
 from robian_gse.gse_node import GseNode
 from robian_msgs_py import contract as c
 from robian_sim.sim_node import SimNode
+from robian_sim.torso_wrench_node import TorsoWrenchNode
 
-NODES = (SimNode, GaitPlayerNode, GseNode)
+NODES = (SimNode, GaitPlayerNode, GseNode, TorsoWrenchNode)
 
 
 @pytest.fixture
@@ -44,7 +45,7 @@ def _writers(node_class, clock_mode: str, context) -> dict[str, HistoryPolicy]:
 @pytest.mark.parametrize("node_class", NODES, ids=lambda n: n.__name__)
 def test_real_time_writers_keep_last(node_class, context):
     writers = _writers(node_class, "realtime", context)
-    assert c.DIAGNOSTICS.name in writers
+    assert {c.DIAGNOSTICS.name, c.TORSO_WRENCH.name} & set(writers)
     keep_all = [t for t, h in writers.items() if h != HistoryPolicy.KEEP_LAST]
     assert not keep_all, f"{node_class.__name__} keeps all on {keep_all} in real time"
 
@@ -54,5 +55,5 @@ def test_lockstep_streams_keep_all(node_class, context):
     writers = _writers(node_class, "lockstep", context)
     streams = {t.name for t in c.TOPICS if t.qos.history == "keep_all"}
     mine = streams & set(writers)
-    assert c.DIAGNOSTICS.name in mine
+    assert {c.DIAGNOSTICS.name, c.TORSO_WRENCH.name} & mine
     assert all(writers[t] == HistoryPolicy.KEEP_ALL for t in mine), writers

@@ -305,6 +305,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         # a robot without the realistic upper body: the GSE's input, stamped with its ticks
         tw = {"gait_source": args.gait, "expected_readers": [f"{c.TORSO_WRENCH.name}:2"]}
         tw["use_sim_time"] = True
+        tw["clock_mode"] = args.clock
         nodes.append(
             ("torso_wrench", [str(find_executable("robian_sim", "torso_wrench")), *ros_args(tw)])
         )

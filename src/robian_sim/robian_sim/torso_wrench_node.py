@@ -21,6 +21,7 @@ from rclpy.node import Node
 
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import run_until_finished
 from robian_msgs_py.publishing import (
     create_contract_publisher,
@@ -56,6 +57,15 @@ class TorsoWrenchNode(Node):
         self.declare_parameter("mass", 0.0)  # [kg], 0: from the parameter file
         self.declare_parameter("height", 0.0)  # [m], 0: from the parameter file
         self.declare_parameter("params_file", "")
+        # in real time its writer keeps the last samples (rt.stream_topic): a GSE killed
+        # without leaving must not block the wrench stream of the robot's other readers
+        self.declare_parameter("clock_mode", "lockstep")
+        self.clock_mode = self.get_parameter("clock_mode").value
+        if self.clock_mode not in rt.CLOCK_MODES:
+            raise ValueError(
+                f"parameter 'clock_mode' = {self.clock_mode!r}; allowed: "
+                + ", ".join(rt.CLOCK_MODES)
+            )
         self._min_readers = declare_expected_readers(self)
         from robian_sim.gait import load_gait
         from robian_sim.params import load_params
@@ -83,7 +93,9 @@ class TorsoWrenchNode(Node):
         )
         # subscription first, publisher last: a lockstep robot starts once its readers exist
         self.pub = create_contract_publisher(
-            self, contract.TORSO_WRENCH, self._min_readers.get(contract.TORSO_WRENCH.name, 0)
+            self,
+            rt.stream_topic(contract.TORSO_WRENCH, self.clock_mode),
+            self._min_readers.get(contract.TORSO_WRENCH.name, 0),
         )
         self.get_logger().info(f"embedded upper body, {self.duration:.2f} s of gait laws")
 
