@@ -86,6 +86,52 @@ a skipped bounce tick: 5/8, the same falls within 0.01 s; BALANCED at ankle DCM 
 1.25: the nominal falls (0/8, 1/8). So the ankle DCM gain is still a spike (1.2 stands,
 1.14-1.15 and 1.25-1.26 fall): the gain in robustness is in the other three gains.
 
+Session 5, physical perturbations (9 s runs of run_human_walk with a modified parameter file:
+body mass, body height, contact friction; each a whole run, fall time or "stands", pelvis
+lateral displacement at the end in m; all falls are sideways onto the right foot, the
+closing step's stance foot):
+
+    case            session 4b BALANCED     + stand_leg_length 0.1 (BALANCED now)
+    nominal         stands (+0.03)          stands (+0.03)
+    mass 25.001 kg  stands (+0.03)          stands (+0.03)
+    mass 24.0       5.76 (-0.32)            5.76 (-0.32)
+    mass 24.5       5.91 (-0.30)            5.83 (-0.23)
+    mass 25.5       5.64 (-0.14)            5.62 (-0.14)
+    mass 26.0       5.04 (-0.39)            5.04 (-0.39)
+    height 1.09 m   stands (+0.07)          stands (+0.06)
+    height 1.11     6.40 (-0.43)            6.83 (-0.43)
+    height 1.05     5.21 (-0.46)            5.21 (-0.46)
+    height 1.15     5.74 (-0.26)            5.81 (-0.35)
+    friction 0.7    stands (+0.02)          stands (+0.03)
+    friction 0.8    6.44 (-0.37)            stands (+0.02)
+    friction 1.0    6.75 (-0.39)            stands (+0.01)
+    stands          4/13                    6/13
+
+Why (measured): after the closing step lands (5.40 s) the nominal itself rocks from foot to
+foot, each foot unloading in turn with the CoM out to +/-6 cm (over the soles' centres); a
+perturbed body tips over on the first rock to the right, the left foot in the air and the
+right one on its outer edge (its ankle offsets saturated). StandingLegLength shortens the
+leg away from the lateral DCM error in that double stance, moving the load by the stance
+width instead of the foot's 30 mm half-width. The sign flipped (shortening the leg on the
+error's side) stands 0 of 13, the nominal falling at 6.42 s; gain 0.3 with a 10 mm bound
+stands the same 6 (height 1.11: 6.23 s); from 4.8 s (also in the 0.12 s double support
+before the closing step) 2 of 6 measured (friction 0.8: 7.70 s). The 7 falls left come before
+the closing step has landed or within 0.5 s of it, with the lateral DCM error already past
+the ankle's 5 cm clip: e.g. at 24 kg the last cycle step lands 0.12 s late, just as the
+closing step lifts (no double support), and the body runs over the right foot (DCM error
+-0.1 m at 4.92 s). The single-gain +/-10 % sweep is unchanged at 5/8 (the same three fall:
+ankle DCM 1.08 / 1.32 at 5.96 / 5.80 s, foot roll 0.55 at 5.73 s; before: 5.90 / 5.80 /
+5.73 s, measured today). Measured and not kept (against 4/13; stop-only unless said): the closing
+step's lateral landing from the lateral DCM error at its lift-off (1 x, held after
+touch-down): 4/13; a 40 mm wider closing step: no change in the cases run; the lateral DCM
+error x 1.5 from 4.8 s: 4/13 (the ankle's 5 cm clip already saturated); the foot roll
+compensation off after 5.4 s: 3/12; the lateral ZMP reference 5 mm inside the stance soles
+(whole walk): 1/13, the nominal falls; 10 mm inside from the stop: 3/13 (20 mm: no plan); the
+lateral DCM error x 1.3 with its clip 65 mm (whole walk): the nominal falls; the foot roll
+offset bounded at 0.05 rad instead of 0.1 rad: 4/13; the closing step 0.04 s later: 1/11,
+the nominal falls at 6.65 s; the lateral DCM error clipped at 25 mm (whole walk): 4/13;
+pelvis attitude 1.2 from 4.8 s: 5/13 (1.6: 3/11).
+
 Tried in the graph and not kept (each against BALANCED's 6.16 s before the hold of
 HumanBalanceController): anchored odometry (4.8 s; with the references following the feet
 5.5 s), dcm_clip 0.08 / 0.1 m (5.9 / 4.2 s), human_plan (5.5 s), robian16's late-landing
@@ -135,7 +181,9 @@ class HumanWalkSetup:
     target (FootRollCompensation); upper_swing: scale [-] of the upper-body laws' motion about
     their posture at the launching stage's start (1: the human laws); kinematic_velocity: the
     DCM's CoM velocity from leg kinematics (KinematicComVelocity) instead of differencing the
-    planned-foothold odometry.
+    planned-foothold odometry; stand_leg_length: shortening [m] per metre of lateral DCM error
+    [-] of the leg on the side away from the error, in the double stance after the stop's
+    closing step has landed (StandingLegLength; 0: off).
     """
 
     ankle_dcm: float = 0.0
@@ -146,10 +194,12 @@ class HumanWalkSetup:
     foot_roll: float = 0.0
     upper_swing: float = 1.0
     kinematic_velocity: bool = False
+    stand_leg_length: float = 0.0
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("ankle_dcm", 0.0, 10.0), ("foot_roll", 0.0, 1.0),
-                             ("upper_swing", 0.0, 1.0)):  # fmt: skip
+                             ("upper_swing", 0.0, 1.0),
+                             ("stand_leg_length", 0.0, 1.0)):  # fmt: skip
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
                 raise ValueError(f"{name} must be a number in [{lo}, {hi}], got {v!r}")
@@ -187,11 +237,65 @@ BALANCED = HumanWalkSetup(
     options={"knee_max": 0.8},
     foot_roll=0.5,
     upper_swing=0.5,
+    # session 5: the standing after the closing step rocks onto one foot; shortening the
+    # other leg by 0.1 x the lateral DCM error (<= 5 mm) stands 6 of the 13 physical
+    # perturbations of the module docstring instead of 4 (the sign flipped: 0 of 13)
+    stand_leg_length=0.1,
 )
 
 SETUPS = {"open": HumanWalkSetup(), "dcm": HumanWalkSetup(ankle_dcm=1.5), "balanced": BALANCED}
 #: What `robian walk --scenario human` runs: the retargeted walk that stands the schedule
 DEFAULT_SETUP = "balanced"
+
+
+class StandingLegLength:
+    """Leg joint offsets [rad] that shift the standing body's load sideways by leg length.
+
+    In the double stance after the pattern's last step (the stop's closing step) has landed,
+    the leg on the side away from the lateral DCM error e_y is shortened by
+    min(gain |e_y|, limit) [m] (its planned ankle raised that much against the planned pelvis,
+    leg_ik): the load moves onto the foot on the error's side, so the ZMP goes past the DCM
+    and brings it back (the foot force difference control of position-controlled humanoids,
+    Kajita et al., IROS 2010, in its simplest form). Between the feet this lever is the
+    stance width, where the ankle strategy on the narrow anthropometric foot has its
+    half-width (30 mm) only. Only shortening: the standing knees are nearly straight (1 cm
+    of lengthening would take 10 deg of knee extension). gain [-] (m per m), limit [m].
+    """
+
+    def __init__(self, gain: float, limit: float = 0.005):
+        if not (math.isfinite(gain) and gain >= 0 and math.isfinite(limit) and limit >= 0):
+            raise ValueError(f"gain and limit must be finite and >= 0, got {gain}, {limit}")
+        self.gain, self.limit = float(gain), float(limit)
+
+    def rise(self, dcm_error_y: float) -> tuple[str, float] | None:
+        """(side, rise [m]) of the leg to shorten for a lateral DCM error [m] (y left), or None."""
+        dz = float(np.clip(self.gain * float(dcm_error_y), -self.limit, self.limit))
+        if dz == 0.0:
+            return None
+        return ("left" if dz < 0 else "right"), abs(dz)
+
+    def offsets(self, reference, t: float, dcm_error: np.ndarray) -> dict[str, float]:
+        """{leg joint: offset [rad]} at t [s] for the DCM error (x, y) [m]; reference: the
+        balance.PatternReference of the walk (its pattern's footsteps, pelvis, ankles, legs)."""
+        steps = reference.pattern.footsteps
+        if not steps or t < steps[-1].t_land or reference.swing(t) is not None:
+            return {}
+        r = self.rise(float(dcm_error[1]))
+        if r is None:
+            return {}
+        from robian_control.balance import LEG_SUFFIXES
+        from robian_control.pattern.ik import leg_ik, rot_y
+
+        side, dz = r
+        base = reference.pelvis(t)
+        plan_q = reference.legs(t)
+        ankle = np.array(reference.ankle(t, side), dtype=float).copy()
+        ankle[2] += dz
+        qs = leg_ik(reference.geometry, side, base[None], np.eye(3)[None], ankle[None],
+                    rot_y(np.array([reference.pitch(t, side)])))[0]  # fmt: skip
+        i0 = 0 if side == "left" else 6
+        off = qs - plan_q[i0 : i0 + 6]
+        return {f"{side}_{suf}": float(off[j]) for j, suf in enumerate(LEG_SUFFIXES)}
 
 
 class FootRollCompensation:
@@ -371,6 +475,9 @@ class HumanBalanceController:
         self.feet = (
             FootRollCompensation(kinematics, setup.foot_roll) if setup.foot_roll > 0 else None
         )
+        self.stand = (
+            StandingLegLength(setup.stand_leg_length) if setup.stand_leg_length > 0 else None
+        )
         self._last = None  # the output of the last tick with the feet loaded
 
     # what ZmpTick and zmp_controller read of a BalanceController
@@ -414,6 +521,9 @@ class HumanBalanceController:
             t, joint_names, q, imu_quat_wxyz, foot_wrenches, (), empty, empty, empty
         )
         self._last = out
+        if self.stand is not None and out.dcm_error is not None:
+            for name, off in self.stand.offsets(self.inner.pattern, t, out.dcm_error).items():
+                out.leg_offsets[name] = out.leg_offsets.get(name, 0.0) + off
         if self.feet is not None:
             load = {s: float(foot_wrenches[s][2]) for s in contract.SIDES}
             for name, off in self.feet.offsets(joint_names, q, imu_quat_wxyz, load).items():

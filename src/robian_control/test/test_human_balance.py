@@ -152,3 +152,38 @@ def test_kinematic_com_velocity_ignores_where_the_feet_are_and_follows_the_legs(
     v = vel.update(kinematics, {"left": [0, 0, 0.0], "right": [0, 0, 240.0]})
     assert np.linalg.norm(v) > 0.1 * np.linalg.norm((rel1 - rel0) / dt) > 0.0
     assert float(np.dot(v, rel1 - rel0)) > 0.0
+
+
+def test_standing_leg_length_shortens_the_leg_away_from_the_lateral_dcm_error():
+    # after the stop's closing step, a DCM error to the right (-y) raises the left ankle
+    # against the planned pelvis (the load goes onto the right foot), bounded; none before
+    # the closing step has landed
+    from dataclasses import replace
+
+    from robian_control.balance import LEG_SUFFIXES
+    from robian_control.human_balance import StandingLegLength, human_controller
+    from robian_control.pattern.ik import leg_fk
+
+    stand = StandingLegLength(gain=0.1, limit=0.005)
+    assert stand.rise(-0.02) == ("left", pytest.approx(0.002))
+    assert stand.rise(0.2) == ("right", pytest.approx(0.005))
+    assert stand.rise(0.0) is None
+    with pytest.raises(ValueError, match="gain"):
+        StandingLegLength(gain=-1.0)
+    with pytest.raises(ValueError, match="stand_leg_length"):
+        HumanWalkSetup(stand_leg_length=2.0)
+    core = human_controller(replace(BALANCED, stand_leg_length=0.1))
+    ref = core.inner.pattern
+    t_land = ref.pattern.footsteps[-1].t_land
+    err = np.array([0.0, -0.03])
+    assert stand.offsets(ref, t_land - 0.01, err) == {}  # the closing step still in the air
+    t = t_land + 0.5
+    off = stand.offsets(ref, t, err)
+    assert {n.split("_", 1)[0] for n in off} == {"left"}
+    plan_q = ref.legs(t)[:6]
+    q = plan_q + np.array([off[f"left_{s}"] for s in LEG_SUFFIXES])
+    base = ref.pelvis(t)[None]
+    a0 = leg_fk(ref.geometry, "left", base, np.eye(3)[None], plan_q[None])[0][0]
+    a1 = leg_fk(ref.geometry, "left", base, np.eye(3)[None], q[None])[0][0]
+    assert a1 - a0 == pytest.approx([0.0, 0.0, 0.003], abs=1e-6)
+    assert core.stand is not None and core.stand.gain == 0.1
