@@ -121,7 +121,7 @@ the ankle's 5 cm clip: e.g. at 24 kg the last cycle step lands 0.12 s late, just
 closing step lifts (no double support), and the body runs over the right foot (DCM error
 -0.1 m at 4.92 s). The single-gain +/-10 % sweep is unchanged at 5/8 (the same three fall:
 ankle DCM 1.08 / 1.32 at 5.96 / 5.80 s, foot roll 0.55 at 5.73 s; before: 5.90 / 5.80 /
-5.73 s, measured today). Measured and not kept (against 4/13; stop-only unless said): the closing
+5.73 s, session 5). Measured and not kept (against 4/13; stop-only unless said): the closing
 step's lateral landing from the lateral DCM error at its lift-off (1 x, held after
 touch-down): 4/13; a 40 mm wider closing step: no change in the cases run; the lateral DCM
 error x 1.5 from 4.8 s: 4/13 (the ankle's 5 cm clip already saturated); the foot roll
