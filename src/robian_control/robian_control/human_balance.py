@@ -87,9 +87,9 @@ a skipped bounce tick: 5/8, the same falls within 0.01 s; BALANCED at ankle DCM 
 1.14-1.15 and 1.25-1.26 fall): the gain in robustness is in the other three gains.
 
 Session 5, physical perturbations (9 s runs of run_human_walk with a modified parameter file:
-body mass, body height, contact friction; each a whole run, fall time or "stands", pelvis
-lateral displacement at the end in m; all falls are sideways onto the right foot, the
-closing step's stance foot):
+body mass, body height, contact friction; `robian study --scenario human` runs 11 of them;
+each a whole run, fall time or "stands", pelvis lateral displacement at the end in m; all
+falls are sideways onto the right foot, the closing step's stance foot):
 
     case            session 4b BALANCED     + stand_leg_length 0.1 (BALANCED now)
     nominal         stands (+0.03)          stands (+0.03)
