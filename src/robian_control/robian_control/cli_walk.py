@@ -206,6 +206,12 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         sim_params["stop_after_fall"] = float(args.stop_after_fall)
     subscribers = 2  # the recorder and gait_player listen to /joint_states
     nodes: list[tuple[str, list[str]]] = []
+    params_of: dict[str, dict] = {}  # a ROS node's parameters, for host_controllers
+
+    def add(name: str, package: str, params: dict) -> None:
+        nodes.append((name, [str(find_executable(package, name)), *ros_args(params)]))
+        params_of[name] = params
+
     rec = find_executable("robian_msgs_py", "recorder")
     # sim time from the start: "auto" falls back to wall time when /clock is late (a
     # slow start-up), and a bag's log times must not depend on how fast nodes start
@@ -231,15 +237,11 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
     }
     if human:
         player["human_setup"] = args.setup
-    nodes.append(
-        ("gait_player", [str(find_executable("robian_control", "gait_player")), *ros_args(player)])
-    )
+    add("gait_player", "robian_control", player)
     if model == "robian16":
         subscribers += 1  # zmp_controller
         gse = {"control_rate": rate, "expected_readers": [f"{c.GSE_COMMAND.name}:2"], **common}
-        nodes.append(
-            ("gse_node", [str(find_executable("robian_gse", "gse_node")), *ros_args(gse)])
-        )
+        add("gse_node", "robian_gse", gse)
         zmp = {
             "zmp_enabled": not args.no_zmp,
             "ankle_dcm": 1.0 if ankle else 0.0,
@@ -255,12 +257,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
             + ([f"{c.LEG_CORRECTION.name}:2"] if ankle else []),
             **common,
         }
-        nodes.append(
-            (
-                "zmp_controller",
-                [str(find_executable("robian_control", "zmp_controller")), *ros_args(zmp)],
-            )
-        )
+        add("zmp_controller", "robian_control", zmp)
     if human:
         subscribers += 1  # zmp_controller
         zmp = {
@@ -275,12 +272,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
             ],
             **common,
         }
-        nodes.append(
-            (
-                "zmp_controller",
-                [str(find_executable("robian_control", "zmp_controller")), *ros_args(zmp)],
-            )
-        )
+        add("zmp_controller", "robian_control", zmp)
     # + robian walk's own listener (Progress: robot time of an external robot), so
     # that it never stands in for the recorder when the simulator counts readers
     sim_params["expected_subscribers"] = subscribers + 1
@@ -297,8 +289,7 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         + ([f"{c.TORSO_WRENCH_IN_WALK.name}:1"] if model == "human25" else [])
     )
     if robot == "sim":
-        sim = find_executable("robian_sim", "sim_node")
-        nodes.append(("sim_node", [str(sim), *ros_args(sim_params)]))
+        add("sim_node", "robian_sim", sim_params)
     elif robot == "replay":
         nodes.append(("robot", replay_command(bag, model, args.clock, subscribers)))
     if robot != "sim" and args.torso_wrench:
@@ -306,38 +297,30 @@ def build_graph(args, out: Path) -> list[tuple[str, list[str]]]:
         tw = {"gait_source": args.gait, "expected_readers": [f"{c.TORSO_WRENCH.name}:2"]}
         tw["use_sim_time"] = True
         tw["clock_mode"] = args.clock
-        nodes.append(
-            ("torso_wrench", [str(find_executable("robian_sim", "torso_wrench")), *ros_args(tw)])
-        )
+        add("torso_wrench", "robian_sim", tw)
     if getattr(args, "controllers_in_one_process", False):
-        nodes = host_controllers(nodes, out.parent / f"{out.name}.logs")
+        nodes = host_controllers(nodes, params_of, out.parent / f"{out.name}.logs")
     return nodes
 
 
 def host_controllers(
-    nodes: list[tuple[str, list[str]]], logs: Path
+    nodes: list[tuple[str, list[str]]], params_of: dict[str, dict], logs: Path
 ) -> list[tuple[str, list[str]]]:
     """The graph with its controller nodes in one `controllers` process (at the first one's
-    place), each node's parameters in its section of logs/controllers.params.yaml."""
+    place), each node's parameters (params_of[name]) in its section of
+    logs/controllers.params.yaml."""
     import yaml
 
     from robian_control.controllers import NODE_NAMES
 
-    hosted = [(name, cmd) for name, cmd in nodes if name in NODE_NAMES]
+    hosted = [name for name, _ in nodes if name in NODE_NAMES]
     if not hosted:
         return nodes
-    sections = {}
-    for name, cmd in hosted:
-        params = {}
-        for a, b in zip(cmd, cmd[1:], strict=False):
-            if a == "-p":  # ros_args' "name:=value", value as YAML (the -p parser's syntax)
-                key, _, value = b.partition(":=")
-                params[key] = yaml.safe_load(value)
-        sections[name] = {"ros__parameters": params}
+    sections = {name: {"ros__parameters": params_of[name]} for name in hosted}
     logs.mkdir(parents=True, exist_ok=True)
     path = logs / "controllers.params.yaml"
     path.write_text(yaml.safe_dump(sections, sort_keys=False))
-    names = ",".join(name for name, _ in hosted)
+    names = ",".join(hosted)
     exe = str(find_executable("robian_control", "controllers"))
     cmd = [exe, "--nodes", names, "--ros-args", "--params-file", str(path)]
     first = next(i for i, (name, _) in enumerate(nodes) if name in NODE_NAMES)
