@@ -354,17 +354,24 @@ SILENCE_TIMEOUT_S = 0.010
 CLOCK_MODES = ("lockstep", "realtime")
 
 
+def declare_clock_mode(node) -> str:
+    """Declare `clock_mode` (lockstep|realtime, default lockstep); its value (ValueError
+    naming the allowed ones)."""
+    node.declare_parameter("clock_mode", "lockstep")
+    mode = node.get_parameter("clock_mode").value
+    if mode not in CLOCK_MODES:
+        raise ValueError(f"parameter 'clock_mode' = {mode!r}; allowed: {', '.join(CLOCK_MODES)}")
+    return mode
+
+
 def declare_realtime_parameters(node) -> tuple[str, float]:
     """Declare `clock_mode` (lockstep|realtime) and `silence_timeout` [s]; their values.
 
     The watchdogs run in real time only: in lockstep a missing message is the
     simulator's command timeout, and a safe command would break reproducibility.
     """
-    node.declare_parameter("clock_mode", "lockstep")
+    mode = declare_clock_mode(node)
     node.declare_parameter("silence_timeout", SILENCE_TIMEOUT_S)
-    mode = node.get_parameter("clock_mode").value
-    if mode not in CLOCK_MODES:
-        raise ValueError(f"parameter 'clock_mode' = {mode!r}; allowed: {', '.join(CLOCK_MODES)}")
     timeout = float(node.get_parameter("silence_timeout").value)
     if not (math.isfinite(timeout) and timeout > 0):
         raise ValueError(f"parameter 'silence_timeout' = {timeout} s must be > 0")

@@ -59,13 +59,7 @@ class TorsoWrenchNode(Node):
         self.declare_parameter("params_file", "")
         # in real time its writer keeps the last samples (rt.stream_topic): a GSE killed
         # without leaving must not block the wrench stream of the robot's other readers
-        self.declare_parameter("clock_mode", "lockstep")
-        self.clock_mode = self.get_parameter("clock_mode").value
-        if self.clock_mode not in rt.CLOCK_MODES:
-            raise ValueError(
-                f"parameter 'clock_mode' = {self.clock_mode!r}; allowed: "
-                + ", ".join(rt.CLOCK_MODES)
-            )
+        self.clock_mode = rt.declare_clock_mode(self)
         self._min_readers = declare_expected_readers(self)
         from robian_sim.gait import load_gait
         from robian_sim.params import load_params
