@@ -21,7 +21,7 @@ from robian_control.human_balance import DEFAULT_SETUP, SETUPS
 from robian_control.study import (
     DEFAULT_VARIATIONS,
     StudyRow,
-    check_variations,
+    check_study,
     format_table,
     parse_variation,
     run_study,
@@ -58,17 +58,13 @@ def main(argv: list[str], prog: str) -> int:
     )
     p.add_argument("--json", type=Path, help="write the rows as JSON here")
     args = p.parse_args(argv)
-    if not args.duration > 0:
-        raise ValueError(f"--duration must be > 0 s, got {args.duration}")
-    if args.jobs < 1:
-        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
     variations = [v for text in args.vary for v in parse_variation(text)] or list(
         DEFAULT_VARIATIONS
     )
     from robian_sim.params import load_params
 
     params = load_params(args.params)
-    check_variations(params, variations)
+    check_study(params, variations, args.duration, args.jobs)  # before the first line
     total = len(variations) + 1
     print(
         f"{args.scenario}: {total} composed walks of {args.duration:g} s ({args.jobs} at a time)",

@@ -157,8 +157,18 @@ class OutcomeWatch:
         return self.obs.base_pos - self.p0
 
 
-def check_variations(params: dict[str, Any], variations: Sequence[tuple[str, float]]) -> None:
-    """Raise (ValueError, ParameterError) for the first variation that params cannot take."""
+def check_study(
+    params: dict[str, Any],
+    variations: Sequence[tuple[str, float]],
+    duration: float,
+    jobs: int,
+) -> None:
+    """Raise ValueError (ParameterError for a value out of range) for what a study cannot run:
+    a variation params cannot take, duration [s] not > 0, jobs < 1."""
+    if not duration > 0:
+        raise ValueError(f"duration must be > 0 s, got {duration}")
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs}")
     for key, value in variations:
         varied(params, key, value)
 
@@ -222,10 +232,8 @@ def run_study(
     """
     from robian_sim.params import load_params
 
-    if jobs < 1:
-        raise ValueError(f"jobs must be >= 1, got {jobs}")
     base = load_params() if params is None else params
-    check_variations(base, variations)  # a bad one fails now, not after an hour of runs
+    check_study(base, variations, duration, jobs)  # now, not after an hour of runs
     work = [(scenario, base, "", None, duration, human_setup)]
     work += [(scenario, base, k, v, duration, human_setup) for k, v in variations]
     rows: list[StudyRow | None] = [None] * len(work)
