@@ -19,7 +19,6 @@ from __future__ import annotations
 import sys
 import time
 
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from robian_control.human_balance import human_player, human_setup
@@ -29,9 +28,9 @@ from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import HostedNode, executor_kind, host_until_finished, make_executor
 from robian_msgs_py.publishing import (
+    AdvertiseWhenMatched,
     create_contract_publisher,
     declare_expected_readers,
-    inputs_matched,
     publish_reliably,
 )
 from robian_sim.gait.schedule import CYCLES
@@ -99,47 +98,40 @@ class GaitPlayerNode(Node):
             self._on_run_state,
             contract.RUN_STATE.qos.to_rclpy(),
         )
-        # Subscriptions first, command publishers last, once every input has matched its
-        # publisher (publishing.inputs_matched): sim_node starts tick 0 when it sees the
-        # command publishers, and a tick lost by an input is a dead lockstep graph.
+        # Subscriptions first, command publishers last (publishing.AdvertiseWhenMatched):
+        # sim_node starts tick 0 when it sees them.
         self.pubs: dict = {}
-        self._inputs = [self._state_sub] + (
-            [self._correction_sub] if self._correction_sub is not None else []
-        )
         self.pub_diag = create_contract_publisher(
             self, rt.stream_topic(contract.DIAGNOSTICS, self.clock_mode)
         )
-        # steady clock: with use_sim_time a ROS-time timer would wait for a /clock
-        # that cannot start before these publishers exist
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._ready_timer = self.create_timer(
-            0.02, self._advertise_when_inputs_matched, clock=steady
+        self._gate = AdvertiseWhenMatched(
+            self,
+            [self._state_sub]
+            + ([self._correction_sub] if self._correction_sub is not None else []),
+            self._create_command_publishers,
+            on_ready=self._start_watchdog,
         )
         self.finished = False
         self.get_logger().info(
             f"{model}, pattern {pattern}, {self.player.duration:.2f} s schedule"
         )
 
-    def _advertise_when_inputs_matched(self) -> bool:
-        """Create the command publishers once the inputs are matched; True once they exist."""
-        if self.pubs:
-            return True
-        if not inputs_matched(self._inputs):
-            return False
+    def _create_command_publishers(self) -> dict:
         self.pubs = {
             t.name: create_contract_publisher(
                 self, rt.stream_topic(t, self.clock_mode), self._min_readers.get(t.name, 0)
             )
             for t in (contract.LEG_COMMAND, contract.UPPER_COMMAND)
         }
-        self._ready_timer.cancel()
+        return self.pubs
+
+    def _start_watchdog(self) -> None:
         if self.clock_mode == "realtime":
             rt.start_watchdog(self, self.watchdog, self._on_robot_silent, self._state_sub)
-        return True
 
     def _on_state(self, msg, info=None) -> None:
         t_in = time.time_ns()
-        if not self._advertise_when_inputs_matched():  # real time: a state before the
+        if not self._gate.ready():  # real time: a state before the
             return  # correction's publisher is matched, nothing to answer with yet
         if self.watchdog.feed():
             self._diagnostics(0, "robot publishing again: gait laws resumed")
@@ -160,7 +152,7 @@ class GaitPlayerNode(Node):
         return self.reaction.on_batch(states, corrections)
 
     def _on_correction(self, msg) -> None:
-        if not self._advertise_when_inputs_matched():
+        if not self._gate.ready():
             return
         if self.reaction.realtime:
             commands = self._newest([], [msg])

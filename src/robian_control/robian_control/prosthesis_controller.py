@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import sys
 
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from robian_control.prosthesis_tick import ProsthesisTick, inputs_of
@@ -24,9 +23,9 @@ from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import HostedNode, host_until_finished, make_executor
 from robian_msgs_py.publishing import (
+    AdvertiseWhenMatched,
     create_contract_publisher,
     declare_expected_readers,
-    inputs_matched,
     publish_reliably,
 )
 from robian_sim.params import load_params
@@ -68,10 +67,9 @@ class ProsthesisControllerNode(Node):
         self.pub_diag = create_contract_publisher(
             self, rt.stream_topic(contract.DIAGNOSTICS, self.clock_mode)
         )
-        # the command publisher once every input has matched (publishing.inputs_matched):
-        # sim_node starts tick 0 when it sees it; steady clock, /clock is not there yet
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._ready_timer = self.create_timer(0.02, self._advertise, clock=steady)
+        # the command publisher last (publishing.AdvertiseWhenMatched): sim_node starts
+        # tick 0 when it sees it
+        self._gate = AdvertiseWhenMatched(self, self._inputs, self._create_command_publisher)
         self.finished = False
         self.answered = 0
         self._last_stamp = 0
@@ -80,22 +78,16 @@ class ProsthesisControllerNode(Node):
             f"{side} powered ankle, law {law.law}, torque limit {law.limit:g} N m"
         )
 
-    def _advertise(self) -> bool:
-        """Create the command publisher once the inputs are matched; True once it exists."""
-        if self.pub is not None:
-            return True
-        if not inputs_matched(self._inputs):
-            return False
+    def _create_command_publisher(self):
         self.pub = create_contract_publisher(
             self,
             rt.stream_topic(contract.PROSTHESIS_COMMAND, self.clock_mode),
             self._min_readers.get(contract.PROSTHESIS_COMMAND.name, 0),
         )
-        self._ready_timer.cancel()
-        return True
+        return self.pub
 
     def _on_input(self, topic: str, msg) -> None:
-        if not self._advertise():
+        if not self._gate.ready():
             return
         for _, cmd in self.reaction.on_input(topic, msg):
             publish_reliably(self.pub, cmd)

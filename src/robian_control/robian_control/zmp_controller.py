@@ -27,7 +27,6 @@ import sys
 import time
 
 import numpy as np
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from robian_control.balance import DEFAULT_ANKLE_DCM, DEFAULT_ODOMETRY, DEFAULT_PELVIS_ATTITUDE
@@ -39,9 +38,9 @@ from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import HostedNode, executor_kind, host_until_finished, make_executor
 from robian_msgs_py.publishing import (
+    AdvertiseWhenMatched,
     create_contract_publisher,
     declare_expected_readers,
-    inputs_matched,
     publish_reliably,
 )
 from robian_sim.params import load_params
@@ -144,15 +143,15 @@ class ZmpControllerNode(Node):
             self._on_run_state,
             contract.RUN_STATE.qos.to_rclpy(),
         )
-        # Subscriptions first, command publishers last, and only once every input
-        # has matched its publisher (gse_node included; publishing.inputs_matched):
-        # sim_node starts tick 0 when it sees
-        # /rppp/joint_command, and a tick lost by an input is a dead lockstep graph.
+        # Subscriptions first, command publishers last (publishing.AdvertiseWhenMatched,
+        # gse_node's /gse/command among the inputs): sim_node starts tick 0 when it sees
+        # /rppp/joint_command.
         self.pubs: dict = {}
-        # steady clock: with use_sim_time a ROS-time timer would wait for a /clock
-        # that cannot start before this publisher exists
-        self._ready_timer = self.create_timer(
-            0.02, self._advertise_when_inputs_exist, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        self._gate = AdvertiseWhenMatched(
+            self,
+            [self._subs[t.name] for t in self.reaction.inputs],
+            self._create_command_publishers,
+            on_ready=self._start_watchdog,
         )
         self.finished = False
         self.get_logger().info(
@@ -160,9 +159,7 @@ class ZmpControllerNode(Node):
             f"{'on' if self.core.legs is not None else 'off'}, odometry {self.core.odometry}"
         )
 
-    def _advertise_when_inputs_exist(self) -> None:
-        if not inputs_matched(self._subs[t.name] for t in self.reaction.inputs):
-            return
+    def _create_command_publishers(self) -> dict:
         outputs = OUTPUTS + ((contract.LEG_CORRECTION,) if self.core.legs is not None else ())
         if self.model == "human25":  # no moving masses
             outputs = tuple(t for t in outputs if t not in HUMAN_ABSENT)
@@ -172,7 +169,9 @@ class ZmpControllerNode(Node):
             )
             for t in outputs
         }
-        self._ready_timer.cancel()
+        return self.pubs
+
+    def _start_watchdog(self) -> None:
         if self.clock_mode == "realtime":
             rt.start_watchdog(
                 self, self.watchdog, self._on_robot_silent, self._subs[contract.JOINT_STATES.name]

@@ -35,9 +35,9 @@ from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
 from robian_msgs_py.lifecycle import HostedNode, host_until_finished, make_executor
 from robian_msgs_py.publishing import (
+    AdvertiseWhenMatched,
     create_contract_publisher,
     declare_expected_readers,
-    inputs_matched,
     publish_reliably,
 )
 
@@ -99,16 +99,15 @@ class GseNode(Node):
             self._on_run_state,
             contract.RUN_STATE.qos.to_rclpy(),
         )
-        # Subscriptions first, the command publisher last, once the wrench has matched its
-        # publisher (publishing.inputs_matched): zmp_controller advertises the commands
-        # sim_node starts tick 0 on only after this one, and a lost tick is a dead graph.
+        # Subscriptions first, the command publisher last (publishing.AdvertiseWhenMatched):
+        # zmp_controller advertises the commands sim_node starts tick 0 on only after this one.
         self._least = declare_expected_readers(self)
         self.pub_cmd = None
         self.pub_diag = create_contract_publisher(
             self, rt.stream_topic(contract.DIAGNOSTICS, self.clock_mode)
         )
-        self._ready_timer = self.create_timer(
-            0.02, self._advertise_when_input_matched, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        self._gate = AdvertiseWhenMatched(
+            self, [self._wrench_sub], self._create_command_publisher, on_ready=self._start_watchdog
         )
         # Wall-clock watchdog (real time): a lockstep simulator that stalls shows up too.
         self.create_timer(0.25, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -118,26 +117,22 @@ class GseNode(Node):
             f"centring {config.centring_omega:g} rad/s, input {config.interpolation}"
         )
 
-    def _advertise_when_input_matched(self) -> bool:
-        """Create /gse/command's publisher once the wrench is matched; True once it exists."""
-        if self.pub_cmd is not None:
-            return True
-        if not inputs_matched([self._wrench_sub]):
-            return False
+    def _create_command_publisher(self):
         self.pub_cmd = create_contract_publisher(
             self,
             rt.stream_topic(contract.GSE_COMMAND, self.clock_mode),
             self._least.get(contract.GSE_COMMAND.name, 0),
         )
-        self._ready_timer.cancel()
+        return self.pub_cmd
+
+    def _start_watchdog(self) -> None:
         if self.clock_mode == "realtime":
             rt.start_watchdog(self, self.watchdog, self._on_input_silent, self._wrench_sub)
-        return True
 
     # ------------------------------------------------------------------
     def _on_wrench(self, msg) -> None:
         t_in = time.time_ns()
-        if not self._advertise_when_input_matched():
+        if not self._gate.ready():
             return
         if self.watchdog.feed():
             self.publish_diagnostics(message="/torso/wrench again: GSE resumed")

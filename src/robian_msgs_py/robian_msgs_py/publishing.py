@@ -82,6 +82,46 @@ def inputs_matched(subscriptions) -> bool:
     return all(sub.get_publisher_count() > 0 for sub in subscriptions)
 
 
+class AdvertiseWhenMatched:
+    """Tick 0's gate: a command node's publishers, created once every input has matched.
+
+    sim_node starts tick 0 when it sees the command publishers of the graph, so a command
+    node (gse_node, zmp_controller, gait_player, prosthesis_controller) creates them only
+    once its inputs are matched on its own side (inputs_matched): a tick-0 input it lost
+    would be a dead lockstep graph. A steady-clock timer asks every period_s (with
+    use_sim_time a ROS-time timer would wait for a /clock that cannot start before these
+    publishers exist), and the node's input callbacks ask too (`ready`), since in real time
+    the robot's state can arrive first.
+
+    node: the rclpy node; inputs: its input Subscriptions; create: makes the publishers
+    and returns them (kept as `publishers`); on_ready: called once after create (a real-time
+    watchdog's start, say); period_s: the timer's period [s].
+    """
+
+    def __init__(self, node, inputs, create, on_ready=None, period_s: float = 0.02) -> None:
+        from rclpy.clock import Clock, ClockType
+
+        self._inputs = list(inputs)
+        self._create = create
+        self._on_ready = on_ready
+        self.publishers = None
+        self._timer = node.create_timer(
+            period_s, self.ready, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
+
+    def ready(self) -> bool:
+        """Create the publishers if every input is matched now; True once they exist."""
+        if self.publishers is not None:
+            return True
+        if not inputs_matched(self._inputs):
+            return False
+        self.publishers = self._create()
+        self._timer.cancel()
+        if self._on_ready is not None:
+            self._on_ready()
+        return True
+
+
 def declare_expected_readers(node) -> dict[str, int]:
     """Declare the node's `expected_readers` parameter (["/topic:count"]) and parse it.
 
