@@ -9,6 +9,9 @@ SITE := $(VENV)/lib/python3.11/site-packages
 SOURCES := $(shell find src -type f -not -path '*/__pycache__/*' -not -name '*.pyc')
 PKGS := robian_msgs_py robian_sim robian_gse robian_control
 PYTEST_ARGS ?=
+# the suite's test files shared out to this many pytest workers (pytest-xdist), each
+# file whole in one worker so that its module fixtures are built once; 1 for one process
+PYTEST_WORKERS ?= 2
 
 .PHONY: setup build run test lint bench clean
 setup: $(STAMP)/build $(STAMP)/sysdeps
@@ -59,7 +62,7 @@ lint: $(STAMP)/venv
 	$(VENV)/bin/ruff format --check $(LINTED)
 
 test: setup lint
-	$(VPY) -m pytest $(PYTEST_ARGS)
+	$(VPY) -m pytest -n $(PYTEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
 
 bench: setup
 	$(VENV)/bin/robian bench
