@@ -136,15 +136,16 @@ OPTIONAL_SCHEMA: dict[str, dict[str, tuple[float, float]]] = {
 #: The optional prosthesis section (absent: both legs intact): a transtibial prosthesis that
 #: replaces the foot and ankle of one side (robian_sim.prosthesis has the literature values
 #: and the builder's use). side: left | right; kind: passive (a spring-damper ankle, no
-#: actuator) or powered (a torque-limited motor commanded over /prosthesis/command by the
-#: prosthesis_controller node). Numbers: stiffness [N m/rad] and damping [N m s/rad] of the
+#: actuator), powered (a torque-limited motor commanded over /prosthesis/command by the
+#: prosthesis_controller node) or esr (a keel on a near-rigid ankle spring with a sprung
+#: forefoot, ESR_SCHEMA). Numbers: stiffness [N m/rad] and damping [N m s/rad] of the
 #: ankle pitch spring (powered: of the law's stance impedance; its damping is the drive's),
 #: neutral: its unloaded ankle pitch [rad] (REP-103, + plantarflexion; inside the narrowest
 #: ankle range of the models, AAOS -20..50 deg), mass: the prosthetic foot's [kg] (the foot
 #: and toe bodies together, as the anatomical foot they replace). Ranges: physical, from a
 #: free joint (0) to one stiffer than any servo of the file (1e5 N m/rad).
 PROSTHESIS_SIDES = ("left", "right")
-PROSTHESIS_KINDS = ("passive", "powered")
+PROSTHESIS_KINDS = ("passive", "powered", "esr")
 PROSTHESIS_SCHEMA: dict[str, tuple[float, float]] = {
     "stiffness": (0.0, 1e5),
     "damping": (0.0, 1e3),
@@ -171,12 +172,29 @@ POWERED_SCHEMA: dict[str, tuple[float, float]] = {
     "track_kv": (0.0, 1e3),
 }
 POWERED_LAWS = ("impedance", "track")
+#: The energy-storing-and-returning (ESR) foot's keys besides PROSTHESIS_SCHEMA's (whose
+#: stiffness, damping and neutral are then the near-rigid pylon-foot attachment's ankle pitch
+#: spring, mass the whole foot's): toe_stiffness [N m/rad], toe_damping [N m s/rad] and
+#: toe_rest [rad, REP-103: - toes up, the toe_pitch joint's range] of the forefoot keel's
+#: hinge (the contract's SIDE_toe_pitch joint); hinge [-], its place as a fraction of the
+#: foot's length from the heel, between the contact grid's second and last rows (0.38,
+#: 0.92: both the heel keel and the forefoot keep contact points); forefoot_mass [-], the
+#: forefoot body's share of mass. Explicit joint springs (MuJoCo integrates only damping
+#: implicitly) also need k dt^2 / I below 1 on the built foot: the builder checks that.
+ESR_SCHEMA: dict[str, tuple[float, float]] = {
+    "toe_stiffness": (0.0, 1e4),
+    "toe_damping": (0.0, 1e3),
+    "toe_rest": (-1.22, 0.78),
+    "hinge": (0.40, 0.90),
+    "forefoot_mass": (0.05, 0.90),
+}
 
 
 def validate_prosthesis(sec: Any, source: str = "parameters") -> None:
     """ParameterError unless sec is a valid prosthesis section (PROSTHESIS_SCHEMA, a side
     among PROSTHESIS_SIDES, a kind among PROSTHESIS_KINDS; a powered one also POWERED_SCHEMA
-    and a law among POWERED_LAWS); the message names the bad value and what is allowed."""
+    and a law among POWERED_LAWS, an esr one ESR_SCHEMA); the message names the bad value
+    and what is allowed."""
     if not isinstance(sec, dict):
         raise ParameterError(f"{source}: section 'prosthesis' must be a mapping, got {sec!r}")
     for key, choices in (("side", PROSTHESIS_SIDES), ("kind", PROSTHESIS_KINDS)):
@@ -185,7 +203,8 @@ def validate_prosthesis(sec: Any, source: str = "parameters") -> None:
                 f"{source}: prosthesis.{key} = {sec.get(key)!r}; allowed: {list(choices)}"
             )
     powered = sec["kind"] == "powered"
-    schema = {**PROSTHESIS_SCHEMA, **(POWERED_SCHEMA if powered else {})}
+    extra = {"powered": POWERED_SCHEMA, "esr": ESR_SCHEMA}.get(sec["kind"], {})
+    schema = {**PROSTHESIS_SCHEMA, **extra}
     allowed = {"side", "kind", *schema, *(("law",) if powered else ())}
     unknown = set(sec) - allowed
     if unknown:

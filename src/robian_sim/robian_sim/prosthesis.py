@@ -58,6 +58,47 @@ robian_control.prosthesis_law. Values:
   foot (de Leva's 1.37 % of body mass, its sole and sprung toe: keel = 0): the intact leg
   with its ankle commanded as a torque from another node, what the "ideal" check of
   docs/prosthesis.md compares with the intact walk.
+
+The third kind is an energy-storing-and-returning (ESR) foot (prosthesis.kind = esr), after
+the carbon-fibre feet Hafner et al. review (2002, "Energy storage and return prostheses: does
+patient perception correlate with biomechanical analysis?", Clin Biomech 17:325-344: a heel
+and a flexible keel spring under a pylon, no ankle joint): the ankle pitch joint a near-rigid
+spring at the alignment angle (the pylon-foot attachment), the foot a keel body carrying the
+heel and midfoot contact rows, and a forefoot body on a sprung hinge (the contract's
+SIDE_toe_pitch joint) carrying the forefoot rows, all on the feet's distributed contact
+model. Values:
+- Forefoot keel stiffness: Adamczyk, Roland & Hahn (2017, "Sensitivity of biomechanical
+  outcomes to independent variations of hindfoot and forefoot stiffness in foot prostheses",
+  Hum Mov Sci 54:154-171) varied an experimental foot's forefoot stiffness in steps of 15
+  N/mm, a stiffer forefoot lowering the prosthetic push-off. ESR_FOREFOOT_STIFFNESS_ADULT =
+  45 N/mm (three such steps) for a 75 kg adult is an estimate of that order, not a value
+  read from their tables. It is made a hinge stiffness k = k_lin L^2 with L the lever from
+  the hinge to the forefoot rows' centre, and scaled to the body so that body weight bends the
+  forefoot by the same fraction of the foot's length: k_lin in proportion to mass / foot
+  length, the hinge's k to mass x height (esr_foot). At 25 kg, 1.10 m: about 58 N m/rad.
+- Forefoot damping: ESR_TOE_DAMPING_PER_KG = 0.02 N m s/(rad kg), the passive ankle's (an
+  assumption: carbon keels are nearly elastic; Hafner et al. 2002 report the feet's energy
+  return as a large share of what they store).
+- Rest angle ESR_TOE_REST = -0.05 rad (2.9 deg toes up): a toe rise, as a shoe's toe
+  spring, that leaves the forefoot rows 1-4 mm off the floor in the standing posture, so the
+  forefoot loads when the shank rolls over it (an assumption). At 0 (the keel flat with the
+  foot flat) the light forefoot's contacts chattered on and off at rest (0.6 rad/s at the
+  hinge after 1 s of standing still, robian16; none at -0.05). The hinge at
+  ESR_HINGE = 0.5 of the foot's length from the heel, between the midfoot (0.38) and forefoot
+  (0.66) contact rows (a modelling choice: the keel bends ahead of the pylon; the anatomical
+  toe hinge, 0.73, would leave the forefoot one row).
+- Mass: the passive foot's (PROSTHETIC_FOOT_MASS_FRAC), ESR_FOREFOOT_MASS = 0.3 of it on the
+  forefoot (an estimate: the forefoot keel is a thin blade, the heavier pylon adapter and
+  heel are behind it).
+- Ankle: ESR_ANKLE_STIFFNESS_PER_KG = 160 N m/(rad kg) and ESR_ANKLE_DAMPING_PER_KG = 0.8 N m
+  s/(rad kg) about the alignment angle: a pylon attachment 4 times as stiff as the intact
+  ankle's servo (kp 1000 N m/rad at 25 kg; 4000 here), which Winter's 1.5 N m/kg peak
+  moment bends by 0.5 deg, with the servo's damping (kv 20 N m s/rad at 25 kg). MuJoCo's
+  joint springs are explicit and only their damping is implicit: a spring k on a joint of
+  effective inertia I diverges once k dt^2 / I exceeds 4 + 2 c dt / I (semi-implicit Euler
+  with implicit damping c), which the builder refuses with the bound in its message
+  (robian_sim.models.builder.check_prosthesis_springs). The ankle's is about 10 times its
+  value; a rigid pylon would need a constraint, not a spring.
 """
 
 from __future__ import annotations
@@ -83,9 +124,27 @@ PUSH_OFF_TORQUE_PER_KG = 0.3
 PUSH_OFF_ANGLE = 0.087
 #: The foot's vertical load [body weights] above which it is in stance.
 LOAD_THRESHOLD = 0.05
-#: The choices robian walk --prosthesis takes: passive and powered are the section's kinds;
-#: ideal is a powered ankle with the law track and the anatomical foot's mass.
-KINDS = ("passive", "powered", "ideal")
+#: The ESR forefoot keel's linear stiffness [N/m] of a 75 kg adult (an estimate, above).
+ESR_FOREFOOT_STIFFNESS_ADULT = 45e3
+#: The adult the forefoot stiffness is of: mass [kg], height [m] (the paper's adult).
+ESR_ADULT_MASS, ESR_ADULT_HEIGHT = 75.0, 1.78
+#: The forefoot's load point [-, of the foot's length from the heel]: the centre of the
+#: contact grid's forefoot rows (robian_sim.models.builder.CONTACT_ROWS 0.66 and 0.92).
+ESR_FOREFOOT_LOAD = 0.79
+#: The forefoot hinge [-, of the foot's length from the heel].
+ESR_HINGE = 0.5
+#: The forefoot hinge's rest angle [rad] (REP-103, - toes up: a toe rise, an assumption).
+ESR_TOE_REST = -0.05
+#: The forefoot body's share of the prosthetic foot's mass [-] (an estimate).
+ESR_FOREFOOT_MASS = 0.3
+#: The forefoot hinge's damping [N m s/(rad kg)] (the passive ankle's, an assumption).
+ESR_TOE_DAMPING_PER_KG = PASSIVE_DAMPING_PER_KG
+#: The near-rigid ankle's stiffness [N m/(rad kg)] and damping [N m s/(rad kg)].
+ESR_ANKLE_STIFFNESS_PER_KG = 160.0
+ESR_ANKLE_DAMPING_PER_KG = 0.8
+#: The choices robian walk --prosthesis takes: passive, powered and esr are the section's
+#: kinds; ideal is a powered ankle with the law track and the anatomical foot's mass.
+KINDS = ("passive", "powered", "ideal", "esr")
 
 
 def passive_ankle(side: str, body_mass: float, neutral: float = 0.0) -> dict[str, Any]:
@@ -148,6 +207,41 @@ def ideal_ankle(side: str, data: dict[str, Any], neutral: float = 0.0) -> dict[s
     return sec
 
 
+def esr_toe_stiffness(body_mass: float, height: float, hinge: float = ESR_HINGE) -> float:
+    """The ESR forefoot hinge's stiffness [N m/rad] of a body of body_mass [kg] and height
+    [m] with the hinge at hinge [-, of the foot's length from the heel]: the adult's
+    forefoot keel stiffness ESR_FOREFOOT_STIFFNESS_ADULT [N/m] scaled by mass / foot length,
+    times the squared lever [m] from the hinge to ESR_FOREFOOT_LOAD."""
+    from robian_sim.models.geometry import body_dims  # the models import this module
+
+    lf = body_dims(height).foot_length
+    lf_adult = body_dims(ESR_ADULT_HEIGHT).foot_length
+    k_lin = ESR_FOREFOOT_STIFFNESS_ADULT * (body_mass / ESR_ADULT_MASS) * (lf_adult / lf)
+    return k_lin * ((ESR_FOREFOOT_LOAD - hinge) * lf) ** 2
+
+
+def esr_foot(side: str, data: dict[str, Any], neutral: float = 0.0) -> dict[str, Any]:
+    """The prosthesis section of an ESR foot on side of the body of the parameter file data
+    (body.mass [kg], body.height [m]), from the literature values above; neutral: the
+    near-rigid ankle's alignment [rad] (robian walk gives the standing posture's)."""
+    body_mass, height = float(data["body"]["mass"]), float(data["body"]["height"])
+    sec = {
+        "side": side,
+        "kind": "esr",
+        "stiffness": ESR_ANKLE_STIFFNESS_PER_KG * body_mass,
+        "damping": ESR_ANKLE_DAMPING_PER_KG * body_mass,
+        "neutral": float(neutral),
+        "mass": PROSTHETIC_FOOT_MASS_FRAC * body_mass,
+        "toe_stiffness": esr_toe_stiffness(body_mass, height),
+        "toe_damping": ESR_TOE_DAMPING_PER_KG * body_mass,
+        "toe_rest": ESR_TOE_REST,
+        "hinge": ESR_HINGE,
+        "forefoot_mass": ESR_FOREFOOT_MASS,
+    }
+    validate_prosthesis(sec, f"an ESR foot for a {body_mass:g} kg, {height:g} m body")
+    return sec
+
+
 def section_of_choice(side: str, kind: str, data: dict[str, Any], neutral: float) -> dict:
     """The prosthesis section of robian walk's --prosthesis SIDE:KIND (parse_choice) for the
     body of the parameter file data; neutral: the standing posture's ankle pitch [rad]."""
@@ -156,6 +250,8 @@ def section_of_choice(side: str, kind: str, data: dict[str, Any], neutral: float
     if kind == "powered":
         sec = powered_ankle(side, data, neutral)
         return sec
+    if kind == "esr":
+        return esr_foot(side, data, neutral)
     return ideal_ankle(side, data, neutral)
 
 

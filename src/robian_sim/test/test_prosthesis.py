@@ -30,7 +30,10 @@ def _with(side: str = "left", **over) -> dict:
     "over,match",
     [
         ({"side": "middle"}, r"prosthesis\.side = 'middle'; allowed: \['left', 'right'\]"),
-        ({"kind": "esr"}, r"prosthesis\.kind = 'esr'; allowed: \['passive', 'powered'\]"),
+        (
+            {"kind": "carbon"},
+            r"prosthesis\.kind = 'carbon'; allowed: \['passive', 'powered', 'esr'\]",
+        ),
         (
             {"torque_limit": 40.0},
             r"unknown key\(s\) \['torque_limit'\] in 'prosthesis' \(passive\)",
@@ -49,8 +52,9 @@ def test_bad_prosthesis_refused_with_the_allowed_values(over, match):
 def test_choice_parsed_and_bad_choice_lists_the_allowed():
     assert parse_choice("right:passive") == ("right", "passive")
     assert parse_choice("left:ideal") == ("left", "ideal")
-    with pytest.raises(ParameterError, match="allowed left:passive, left:powered, left:ideal"):
-        parse_choice("left:esr")
+    allowed = "allowed left:passive, left:powered, left:ideal, left:esr"
+    with pytest.raises(ParameterError, match=allowed):
+        parse_choice("left:carbon")
 
 
 def test_literature_values_scale_with_body_mass():

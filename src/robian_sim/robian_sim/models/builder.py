@@ -273,7 +273,10 @@ def _add_leg(
     and toe bodies and placed as the anatomical foot's, with the same radii of gyration: a
     keel of the foot's shape), the ankle pitch joint is a spring-damper about its neutral
     angle (no servo: _add_actuators disables it), the sole's contact points the same grid
-    and law, all on the foot body (a rigid keel, no loaded toe).
+    and law, all on the foot body (a rigid keel, no loaded toe). An ESR foot (kind esr) is
+    a keel cut at prosthesis.hinge: the foot body (the heel and midfoot rows) on a near-rigid
+    ankle spring, the toe body (its forefoot_mass share, the forefoot rows) on the toe pitch
+    hinge with the section's toe_stiffness, toe_damping and toe_rest.
     """
     pros = prosthesis_of(data)
     pros = pros if pros is not None and pros["side"] == side else None
@@ -318,9 +321,11 @@ def _add_leg(
     foot.pos = [0.0, 0.0, -d.shank]
     aj = _joint(foot, ankle_pitch, _axis(ankle_pitch))
     _joint(foot, ankle_roll, _axis(ankle_roll))
-    if pros is not None and pros["kind"] == "passive":
+    esr = pros is not None and pros["kind"] == "esr"
+    if pros is not None and pros["kind"] in ("passive", "esr"):
         # the passive ankle: MuJoCo's joint spring, -k (q - q0) - c q' (a powered ankle's
-        # joint is free: its motor, _add_actuators, applies the law)
+        # joint is free: its motor, _add_actuators, applies the law); the ESR foot's is its
+        # near-rigid pylon attachment, the foot's compliance being its keel's
         aj.stiffness = [float(pros["stiffness"]), 0.0, 0.0]
         aj.damping = [float(pros["damping"]), 0.0, 0.0]
         aj.springref = float(pros["neutral"])
@@ -343,20 +348,24 @@ def _add_leg(
         # keel = 0 keeps the anatomical foot's toe (the "ideal" prosthesis: the removed
         # segment as it was, its ankle commanded by the prosthesis's node).
         rigid = rigid if int(pros.get("keel", 1)) == 0 else True
-    mt = TOE_MASS_FRACTION * mf
+    # the toe body's hinge from the heel [-]: the ESR foot's forefoot keel hinges further
+    # back than the metatarsal heads, so that the heel keel and the forefoot each carry
+    # contact rows (esr_split)
+    hinge = float(pros["hinge"]) if esr else MTP_FROM_HEEL
+    if esr:
+        rigid = False  # the forefoot rows on the sprung forefoot
+    mt = (float(pros["forefoot_mass"]) if esr else TOE_MASS_FRACTION) * mf
     mr = mf - mt
-    toe_len = (1.0 - MTP_FROM_HEEL) * lf
-    toe_com_from_heel = MTP_FROM_HEEL * lf + toe_len / 2
+    toe_len = (1.0 - hinge) * lf
+    toe_com_from_heel = hinge * lf + toe_len / 2
     com_from_heel = DE_LEVA_MALE["foot"].com_pct / 100.0 * lf
     rear_com = (com_from_heel * mf - toe_com_from_heel * mt) / mr
-    _inertial(
-        foot,
-        foot.name,
-        mr,
-        (rear_com - d.ankle_x, 0.0, -ha / 2),
-        segment_inertia("foot", mr, lf, long_axis="x"),
-    )
-    rear_len = MTP_FROM_HEEL * lf
+    rear_len = hinge * lf
+    if esr:  # a keel cut at the hinge: a box's inertia, de Leva's radii are the whole foot's
+        ir = mr / 12.0 * np.array([w**2 + ha**2, rear_len**2 + ha**2, rear_len**2 + w**2])
+    else:
+        ir = segment_inertia("foot", mr, lf, long_axis="x")
+    _inertial(foot, foot.name, mr, (rear_com - d.ankle_x, 0.0, -ha / 2), ir)
     _visual(
         foot,
         mujoco.mjtGeom.mjGEOM_BOX,
@@ -385,12 +394,15 @@ def _add_leg(
     toes = foot.add_body()
     toes.name = f"{side}_toes"
     tz = toe_joint_z(d)
-    toes.pos = [d.mtp_x, 0.0, tz]
+    toe_x = hinge * lf - d.ankle_x if esr else d.mtp_x  # ahead of the ankle [m]
+    toes.pos = [toe_x, 0.0, tz]
     tj = _joint(toes, f"{side}_toe_pitch", (0, 1, 0))
     feet = data["feet"]
+    if esr:  # the forefoot keel's spring (robian_sim.prosthesis.esr_foot)
+        feet = {"toe_stiffness": pros["toe_stiffness"], "toe_damping": pros["toe_damping"]}
     tj.stiffness = [float(feet["toe_stiffness"]), 0.0, 0.0]
     tj.damping = [float(feet["toe_damping"]), 0.0, 0.0]
-    tj.springref = 0.0
+    tj.springref = float(pros["toe_rest"]) if esr else 0.0
     toe_h = ha + tz  # toe body height above the sole
     it = mt / 12.0 * np.array([w**2 + toe_h**2, toe_len**2 + toe_h**2, toe_len**2 + w**2])
     _inertial(toes, toes.name, mt, (toe_len / 2, 0.0, -toe_h / 2), it)
@@ -406,14 +418,14 @@ def _add_leg(
     r = float(data["contact"]["sphere_radius"])
     for i, fx in enumerate(CONTACT_ROWS):
         x_heel = fx * lf
-        on_toes = x_heel > MTP_FROM_HEEL * lf and not rigid
+        on_toes = x_heel > hinge * lf and not rigid
         body = toes if on_toes else foot
         for k, cy in enumerate(CONTACT_COLUMNS):
             g = body.add_geom()
             g.name = f"{side}_contact_{i}{k}"
             g.type = mujoco.mjtGeom.mjGEOM_SPHERE
             g.size = [r, 0.0, 0.0]
-            x = x_heel - d.ankle_x - (d.mtp_x if on_toes else 0.0)
+            x = x_heel - d.ankle_x - (toe_x if on_toes else 0.0)
             z = -ha + r - (tz if on_toes else 0.0)
             g.pos = [x, cy * (w / 2 - r), z]
             g.contype = FOOT_CONTACT_BIT
@@ -639,6 +651,58 @@ def _add_motor(spec: mujoco.MjSpec, pros: dict) -> None:
     a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
 
 
+def spring_bound(inertia: float, damping: float, dt: float) -> float:
+    """The stiffest joint spring [N m/rad] that MuJoCo integrates without diverging on a
+    joint of effective inertia [kg m^2] with damping [N m s/rad] at the timestep dt [s].
+
+    MuJoCo's joint springs are explicit and their damping implicit (implicitfast): one step
+    is v' = (v - dt k q / I) / (1 + dt c / I), q' = q + dt v', whose two eigenvalues stay
+    within the unit circle while k dt^2 / I < 4 + 2 c dt / I. Without damping that is
+    k < 4 I / dt^2 (a light foot's 1e4 N m/rad passive ankle diverged, docs/prosthesis.md)."""
+    return (4.0 * inertia + 2.0 * damping * dt) / dt**2
+
+
+def check_prosthesis_springs(spec: mujoco.MjSpec, data: dict) -> None:
+    """ParameterError when a passive or ESR prosthesis's joint spring (the ankle pitch's;
+    an ESR foot's forefoot hinge, SIDE_toe_pitch, too) is stiffer than spring_bound on the
+    built model: its effective inertia 1 / dof_invweight0 (the joint's, the rest of the
+    body free: the swinging foot, the lightest case) at the spec's timestep. The message
+    names the value, the inertia and the allowed range. Compiles the spec once."""
+    pros = prosthesis_of(data)
+    if pros is None or pros["kind"] not in ("passive", "esr"):
+        return
+    springs = [("ankle_pitch", "stiffness", "damping")]
+    if pros["kind"] == "esr":
+        springs.append(("toe_pitch", "toe_stiffness", "toe_damping"))
+    m = _compile(spec)
+    dt = float(m.opt.timestep)
+    for joint, k_key, c_key in springs:
+        dof = m.jnt_dofadr[m.joint(f"{pros['side']}_{joint}").id]
+        inertia = 1.0 / float(m.dof_invweight0[dof])
+        k, c = float(pros[k_key]), float(pros[c_key])
+        bound = spring_bound(inertia, c, dt)
+        if k > bound:
+            raise ParameterError(
+                f"prosthesis.{k_key} = {k:g} N m/rad would diverge: MuJoCo's joint spring is "
+                f"explicit, k dt^2 / I = {k * dt**2 / inertia:.3g} must stay below "
+                f"4 + 2 c dt / I = {4.0 + 2.0 * c * dt / inertia:.3g} (I = {inertia:.3g} kg m^2, "
+                f"c = prosthesis.{c_key} = {c:g} N m s/rad, dt = {dt:g} s); allowed: "
+                f"{k_key} <= {bound:.4g} N m/rad (or more damping)"
+            )
+
+
+def _shift_esr_landmarks(spec: mujoco.MjSpec, d: BodyDims, data: dict) -> None:
+    """An ESR foot's forefoot body hinges behind the metatarsal heads: its landmark sites
+    (placed from the toe joint, landmarks.py) moved back where they are on the foot."""
+    pros = prosthesis_of(data)
+    if pros is None or pros["kind"] != "esr":
+        return
+    shift = d.mtp_x - (float(pros["hinge"]) * d.foot_length - d.ankle_x)
+    for site in spec.sites:
+        if site.parent.name == f"{pros['side']}_toes":
+            site.pos = [site.pos[0] + shift, site.pos[1], site.pos[2]]
+
+
 def _options(spec: mujoco.MjSpec, data: dict) -> None:
     spec.compiler.degree = False
     spec.option.timestep = contract.PHYSICS_DT
@@ -794,11 +858,15 @@ def build_spec(
         _add_actuators(spec, contract.LEG_JOINTS, m, h, data)
         add_rppp(pelvis, rppp_params(data, body_mass=m), actuators=rppp_actuators(data))
     _add_landmarks(spec, d, lower_only=kind == "robian16", skip_missing=kind == "upper_body")
+    if kind in ("human25", "robian16"):
+        _shift_esr_landmarks(spec, d, data)
     if kind == "human25":
         _human_ranges(spec)
     if kind in ("human25", "robian16"):
         body_floor_contact(spec, data)
     _map_contacts(spec, data, robot_foot=kind == "robian16")
+    if kind in ("human25", "robian16"):
+        check_prosthesis_springs(spec, data)
     return spec
 
 
