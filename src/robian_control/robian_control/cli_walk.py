@@ -522,7 +522,8 @@ def add_body_arguments(p: argparse.ArgumentParser) -> None:
         "right: SIDE:passive (a spring-damper ankle), SIDE:powered (a motor commanded by the "
         "prosthesis_controller node: stance impedance and push-off), SIDE:ideal (powered, "
         "tracking the leg command with the intact servo's gains, the anatomical foot's "
-        "mass); robian_sim.prosthesis; default: none",
+        "mass), SIDE:esr (an energy-storing foot: a keel on a near-rigid ankle and a sprung "
+        "forefoot); robian_sim.prosthesis; default: none",
     )
 
 

@@ -41,7 +41,7 @@ def body_params(
 ) -> dict[str, Any]:
     """The loaded parameter file at path (None: the shipped one) with body.mass = mass [kg]
     and body.height = height [m] where given, and prosthesis ("SIDE:KIND", robian walk
-    --prosthesis; e.g. "left:passive", "left:powered", "left:ideal") as its prosthesis
+    --prosthesis; e.g. "left:passive", "left:powered", "left:ideal", "left:esr") as its prosthesis
     section, with the literature values
     of robian_sim.prosthesis for the body's mass, aligned to its standing posture
     (aligned_neutral; replacing the file's section if any).

@@ -20,7 +20,7 @@ from robian_msgs_py.decoded import read_decoded
 
 
 def test_a_bad_prosthesis_is_refused_with_the_allowed_list(tmp_path):
-    for bad in ("middle:passive", "left:esr", "left"):
+    for bad in ("middle:passive", "left:carbon", "left"):
         with pytest.raises(UsageError, match="allowed left:passive, left:powered, left:ideal"):
             cli_walk.parse_args(["--composed", "--prosthesis", bad, "--out", str(tmp_path / "b")])
     args = cli_walk.parse_args(["--prosthesis", "right:passive", "--mass", "30"])
