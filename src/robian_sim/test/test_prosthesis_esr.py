@@ -137,6 +137,25 @@ def test_esr_foot_stands_still():
     assert np.max(np.abs(d.qvel)) < 1e-3
 
 
+@pytest.mark.parametrize("kind", ["human25", "robian16"])
+def test_loaded_forefoot_does_not_chatter(kind):
+    """100 N pressed on the standing ESR forefoot: its hinge settles (robian16's sole-plate
+    contact damping on the light forefoot kept it vibrating at 2.2 rad/s RMS)."""
+    m = build_model(kind, params=_esr("left"))
+    q, ctrl = standing_state(m)
+    d = mujoco.MjData(m)
+    d.qpos[:], d.ctrl[:] = q, ctrl
+    toes = m.body("left_toes").id
+    dof = m.jnt_dofadr[m.joint("left_toe_pitch").id]
+    v = []
+    for i in range(1500):  # 1.5 s: the load ramped over 0.2 s, the last 0.5 s measured
+        d.xfrc_applied[toes, 2] = -100.0 * min(1.0, i / 200)
+        mujoco.mj_step(m, d)
+        if i >= 1000:
+            v.append(d.qvel[dof])
+    assert np.sqrt(np.mean(np.square(v))) < 0.1  # [rad/s]
+
+
 @pytest.mark.parametrize(
     "over,key",
     [

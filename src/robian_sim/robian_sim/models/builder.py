@@ -767,11 +767,19 @@ def _map_contacts(spec: mujoco.MjSpec, data: dict, robot_foot: bool = False) -> 
     damping = float(c["damping"])
     if robot_foot and "robot_foot" in data:
         damping = float(data["robot_foot"]["contact_damping"])
+    # an ESR foot's light sprung forefoot keeps the feet's contact.damping on robian16 too:
+    # the plate's 1500 N s/m (a mass-normalised damping rate x timestep of 3.3 on its 0.1
+    # kg) made the loaded forefoot chatter, 2.2 rad/s RMS at its hinge under 100 N, as
+    # robot_foot's comment found for human25's sprung toe
+    pros = prosthesis_of(data)
+    esr_forefoot = f"{pros['side']}_toes" if pros is not None and pros["kind"] == "esr" else None
     for n in names:
         gid = m.geom(n).id
-        w = float(m.body_invweight0[m.geom_bodyid[gid], 0])
+        body = int(m.geom_bodyid[gid])
+        w = float(m.body_invweight0[body, 0])
+        b = float(c["damping"]) if m.body(body).name == esr_forefoot else damping
         solref, solimp = contact_mod.contact_solref(
-            float(c["stiffness"]), damping, w, float(c["impedance"]), m.opt.timestep
+            float(c["stiffness"]), b, w, float(c["impedance"]), m.opt.timestep
         )
         g = spec.geom(n)
         g.solref = solref
