@@ -28,6 +28,15 @@ def test_a_bad_prosthesis_is_refused_with_the_allowed_list(tmp_path):
     assert args.body["prosthesis"]["stiffness"] == pytest.approx(5.7 * 30)  # per kg of body
 
 
+def test_the_esr_choice_writes_the_esr_section_aligned_to_the_standing_posture():
+    args = cli_walk.parse_args(["--prosthesis", "left:esr"])
+    sec = args.body["prosthesis"]
+    assert (sec["side"], sec["kind"]) == ("left", "esr")
+    passive = cli_walk.parse_args(["--prosthesis", "left:passive"]).body["prosthesis"]
+    assert sec["neutral"] == passive["neutral"] < 0.0  # the same alignment, dorsiflexed
+    assert sec["mass"] == passive["mass"]
+
+
 def test_a_short_walk_with_a_passive_ankle(tmp_path):
     """0.4 s of the plain human replay (no pattern to plan: a cheap walk) on human25 with a
     left passive ankle: the command reaches the joint's actuator, which applies nothing, so
