@@ -180,7 +180,8 @@ POWERED_LAWS = ("impedance", "track")
 #: foot's length from the heel, between the contact grid's second and last rows (0.38,
 #: 0.92: both the heel keel and the forefoot keep contact points); forefoot_mass [-], the
 #: forefoot body's share of mass. Explicit joint springs (MuJoCo integrates only damping
-#: implicitly) also need k dt^2 / I below 1 on the built foot: the builder checks that.
+#: implicitly) also need k dt^2 / I below 4 + 2 c dt / I on the built foot (builder:
+#: check_prosthesis_springs refuses a stiffer one, the bound in its message).
 ESR_SCHEMA: dict[str, tuple[float, float]] = {
     "toe_stiffness": (0.0, 1e4),
     "toe_damping": (0.0, 1e3),

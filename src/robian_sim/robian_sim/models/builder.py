@@ -350,7 +350,7 @@ def _add_leg(
         rigid = rigid if int(pros.get("keel", 1)) == 0 else True
     # the toe body's hinge from the heel [-]: the ESR foot's forefoot keel hinges further
     # back than the metatarsal heads, so that the heel keel and the forefoot each carry
-    # contact rows (esr_split)
+    # contact rows (robian_sim.prosthesis.ESR_HINGE)
     hinge = float(pros["hinge"]) if esr else MTP_FROM_HEEL
     if esr:
         rigid = False  # the forefoot rows on the sprung forefoot
