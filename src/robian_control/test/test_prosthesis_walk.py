@@ -20,12 +20,21 @@ from robian_msgs_py.decoded import read_decoded
 
 
 def test_a_bad_prosthesis_is_refused_with_the_allowed_list(tmp_path):
-    for bad in ("middle:passive", "left:esr", "left"):
+    for bad in ("middle:passive", "left:carbon", "left"):
         with pytest.raises(UsageError, match="allowed left:passive, left:powered, left:ideal"):
             cli_walk.parse_args(["--composed", "--prosthesis", bad, "--out", str(tmp_path / "b")])
     args = cli_walk.parse_args(["--prosthesis", "right:passive", "--mass", "30"])
     assert args.body["prosthesis"]["side"] == "right"
     assert args.body["prosthesis"]["stiffness"] == pytest.approx(5.7 * 30)  # per kg of body
+
+
+def test_the_esr_choice_writes_the_esr_section_aligned_to_the_standing_posture():
+    args = cli_walk.parse_args(["--prosthesis", "left:esr"])
+    sec = args.body["prosthesis"]
+    assert (sec["side"], sec["kind"]) == ("left", "esr")
+    passive = cli_walk.parse_args(["--prosthesis", "left:passive"]).body["prosthesis"]
+    assert sec["neutral"] == passive["neutral"] < 0.0  # the same alignment, dorsiflexed
+    assert sec["mass"] == passive["mass"]
 
 
 def test_a_short_walk_with_a_passive_ankle(tmp_path):
