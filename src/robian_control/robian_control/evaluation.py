@@ -472,10 +472,32 @@ def prosthesis_summary(
     by_stamp = {cv.time_to_ns(m.header.stamp): m for m in js}
     n = poses.n if fell_at_s is None else int(np.searchsorted(poses.t, fell_at_s))
     states = [by_stamp[int(st)] for st in poses.stamps[:n]]
-    names = list(states[0].name)
-    pos = np.array([m.position for m in states])
-    vel = np.array([m.velocity for m in states])
-    eff = np.array([m.effort for m in states])
+    return prosthesis_of_arrays(
+        poses,
+        list(states[0].name),
+        np.array([m.position for m in states]),
+        np.array([m.velocity for m in states]),
+        np.array([m.effort for m in states]),
+        side,
+        fell_at_s,
+    )
+
+
+def prosthesis_of_arrays(
+    poses: SolePoses,
+    names: list[str],
+    pos: np.ndarray,
+    vel: np.ndarray,
+    eff: np.ndarray,
+    side: str,
+    fell_at_s: float | None = None,
+) -> dict:
+    """prosthesis_summary's figures from the joints' states tick by tick (the bag's
+    /joint_states or a study's trace of a composed run: one implementation for both):
+    names, the joints; pos [rad], vel [rad/s], eff [N m], (ticks, joints) arrays at the
+    first ticks of poses (at least until fell_at_s [s], where the figures stop)."""
+    n = poses.n if fell_at_s is None else int(np.searchsorted(poses.t, fell_at_s))
+    pos, vel, eff = pos[:n], vel[:n], eff[:n]
     sides = {}
     for sd in contract.SIDES:
         other = "right" if sd == "left" else "left"

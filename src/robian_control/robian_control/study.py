@@ -26,11 +26,17 @@ from robian_control.composed import run_composed
 from robian_control.human_balance import DEFAULT_SETUP
 from robian_control.outcome import OutcomeWatch
 from robian_control.study_design import CATEGORICAL, Point, unit_latin_hypercube
-from robian_control.study_trace import SoleTrace, walk_figures
+from robian_control.study_trace import (
+    SoleTrace,
+    prosthesis_figures,
+    walk_figures,
+)
+from robian_control.walk_params import aligned_neutral
 from robian_sim.gait import load_gait
 from robian_sim.gait.schedule import CYCLES
 from robian_sim.models.builder import check_body
-from robian_sim.params import load_params, validate
+from robian_sim.params import PROSTHESIS_SIDES, ParameterError, load_params, validate
+from robian_sim.prosthesis import KINDS, section_of_choice
 
 #: The study `robian study` runs without --vary: body mass +/-2 and 4 %, height +/-1 and
 #: 4.5 %, sole friction 0.7-1.0 (the shipped 0.9 is a rubber sole on a hard floor).
@@ -59,7 +65,10 @@ class StudyRow:
     body.height and contact.friction; zmp_cycles / zmp_walk: share [-] of the cycles' / the
     walk's ticks with the ZMP >= 10 mm inside the loaded soles (the walk summary's figure,
     study_trace; the ticks after a fall count as outside; None: no tick there);
-    max_slip_mm [mm]: the largest slip of a stance."""
+    max_slip_mm [mm]: the largest slip of a stance. With a prosthesis in the run's parameter
+    file, its figures (study_trace.PROSTHESIS_FIELDS: stances, symmetry indices [%], GRF
+    peaks [BW], push-off work [J] and peak ankle power [W] of the prosthetic / sound side,
+    which way it fell); None without one, or where the walk did not give the figure."""
 
     key: str
     value: float | None
@@ -76,6 +85,19 @@ class StudyRow:
     zmp_cycles: float | None = None
     zmp_walk: float | None = None
     max_slip_mm: float = math.nan
+    stances_p: int | None = None
+    stances_s: int | None = None
+    si_stance_time_pct: float | None = None
+    si_grf_peak_pct: float | None = None
+    si_step_length_pct: float | None = None
+    si_ankle_range_pct: float | None = None
+    grf_peak_p_bw: float | None = None
+    grf_peak_s_bw: float | None = None
+    push_off_p_j: float | None = None
+    push_off_s_j: float | None = None
+    peak_power_p_w: float | None = None
+    peak_power_s_w: float | None = None
+    fell_towards: str | None = None
 
     @property
     def outcome(self) -> str:
@@ -91,11 +113,15 @@ class StudyRow:
         """A row read back from a study store's record (robian_control.study_store: its
         cells as strings or numbers, empty for None); unlabelled (key "", value None)."""
 
-        def number(name: str) -> float | None:
+        def cell(name: str) -> float | int | str | None:
             v = record.get(name)
-            return None if v is None or v == "" else float(v)
+            if v is None or v == "":
+                return None
+            if name in TEXT_FIELDS:
+                return str(v)
+            return int(float(v)) if name in COUNT_FIELDS else float(v)
 
-        return cls("", None, **{f: number(f) for f in OUTCOME_FIELDS})
+        return cls("", None, **{f: cell(f) for f in OUTCOME_FIELDS})
 
 
 def numeric_keys(params: dict[str, Any], prefix: str = "") -> list[str]:
@@ -179,11 +205,59 @@ def latin_hypercube(n: int, seed: int = 0) -> list[tuple[tuple[str, float], ...]
     return out
 
 
+#: The study dimension that puts a prosthesis on the body (study_design.CATEGORICAL), its
+#: value for both legs intact, and the prefix of the prosthesis's numeric parameters.
+PROSTHESIS_DIM = "prosthesis"
+NO_PROSTHESIS = "none"
+PROSTHESIS_PREFIX = "prosthesis."
+
+
+def prosthesis_choices() -> list[str]:
+    """The values of the prosthesis dimension: none, then robian walk's --prosthesis
+    SIDE:KIND for every side and kind."""
+    return [NO_PROSTHESIS] + [f"{s}:{k}" for s in PROSTHESIS_SIDES for k in KINDS]
+
+
+def with_prosthesis(params: dict[str, Any], choice: str) -> dict[str, Any]:
+    """A copy of params with the prosthesis of choice ("none": both legs intact, the
+    section removed; "SIDE:KIND": robian walk --prosthesis's section for this body, its
+    literature values scaled to body.mass and aligned to its standing posture, replacing any
+    section params had). ParameterError naming the value and the allowed ones."""
+    out = copy.deepcopy(params)
+    out.pop(PROSTHESIS_DIM, None)
+    if choice == NO_PROSTHESIS:
+        return out
+    side, _, kind = str(choice).partition(":")
+    if choice not in prosthesis_choices():
+        raise ParameterError(
+            f"prosthesis = {choice!r}; allowed: {', '.join(prosthesis_choices())}"
+        )
+    out[PROSTHESIS_DIM] = section_of_choice(side, kind, out, aligned_neutral(out, side))
+    return out
+
+
 def varied_point(params: dict[str, Any], point: Point) -> dict[str, Any]:
-    """A copy of params with the numeric dimensions of point set at once (varied_many,
-    checked); the categorical ones (scenario, gait) are not parameters: run_point's."""
-    changes = [(k, float(v)) for k, v in point.items() if k not in CATEGORICAL]
-    return varied_many(params, changes) if changes else copy.deepcopy(params)
+    """A copy of params with the dimensions of point set (each checked): first the numeric
+    parameters outside the prosthesis section (varied_many, at once), then the prosthesis
+    choice (with_prosthesis, for the varied body), then the prosthesis's own numeric
+    parameters (prosthesis.stiffness etc., on that section: a run must have a prosthesis,
+    from the point or the study's --prosthesis / --params). The scenario and gait are not
+    parameters: run_point's."""
+    numeric = [(k, float(v)) for k, v in point.items() if k not in CATEGORICAL]
+    body = [(k, v) for k, v in numeric if not k.startswith(PROSTHESIS_PREFIX)]
+    pros = [(k, v) for k, v in numeric if k.startswith(PROSTHESIS_PREFIX)]
+    out = varied_many(params, body) if body else copy.deepcopy(params)
+    if PROSTHESIS_DIM in point:
+        out = with_prosthesis(out, str(point[PROSTHESIS_DIM]))
+    if pros:
+        if not out.get(PROSTHESIS_DIM):
+            raise ValueError(
+                f"{pros[0][0]} = {pros[0][1]:g}: the run has no prosthesis (prosthesis = "
+                f"{point.get(PROSTHESIS_DIM, NO_PROSTHESIS)}); give one with --prosthesis "
+                "SIDE:KIND or a dimension prosthesis=SIDE:KIND"
+            )
+        out = varied_many(out, pros)
+    return out
 
 
 def check_study(
@@ -255,12 +329,14 @@ def run_variation(
     # a fallen run's missing ticks count as outside the sole (until the run's duration)
     stages = load_gait(gait_source, cycles=cycles).stages
     fig = walk_figures(trace.poses(), stages, params, duration)
+    pros = params.get(PROSTHESIS_DIM)
+    pfig = prosthesis_figures(trace, pros["side"], watch.fell_at_s) if pros else {}
     return StudyRow(
         key, value, watch.fell_at_s, watch.sim_s, float(d[0]), float(d[1]),
         watch.max_tilt_deg, watch.model_mass_kg, time.perf_counter() - t0,
         body_mass_kg=float(params["body"]["mass"]), height_m=float(params["body"]["height"]),
         friction=float(params["contact"]["friction"]), zmp_cycles=fig.zmp_cycles,
-        zmp_walk=fig.zmp_walk, max_slip_mm=fig.max_slip_mm,
+        zmp_walk=fig.zmp_walk, max_slip_mm=fig.max_slip_mm, **pfig,
     )  # fmt: skip
 
 
@@ -291,6 +367,9 @@ def run_point(
 
 #: The outcome columns of a StudyRow (what a study store records of each run).
 OUTCOME_FIELDS = tuple(f.name for f in fields(StudyRow) if f.name not in ("key", "value"))
+#: The outcome columns that are text / counts (the others are numbers).
+TEXT_FIELDS = ("fell_towards",)
+COUNT_FIELDS = ("stances_p", "stances_s")
 
 
 def run_study(
@@ -355,4 +434,42 @@ def format_table(rows: Sequence[StudyRow], labels: Sequence[str] | None = None) 
         "with the ZMP >= 10 mm inside the loaded soles of the body that ran; slip: the "
         "largest over its stances"
     )
+    if any(r.stances_p is not None for r in rows):
+        lines += prosthesis_table(rows, cells, head)
     return "\n".join(lines)
+
+
+def prosthesis_table(rows: Sequence[StudyRow], cells: Sequence[str], head: str) -> list[str]:
+    """format_table's lines of the prosthesis figures (study_trace.PROSTHESIS_FIELDS), one
+    run per line (cells: each row's first column, head its title); "-" where a run has no
+    prosthesis or the walk did not give the figure (no complete stance of a side)."""
+
+    def f(v: float | None, spec: str) -> str:
+        return "-" if v is None else format(v, spec)
+
+    def pair(a: float | None, b: float | None, spec: str) -> str:
+        return f"{f(a, spec)}/{f(b, spec)}"
+
+    lines = [
+        "",
+        f"{head}  {'stances':>7} {'SI stance':>9} {'SI GRF':>7} {'SI step':>8} "
+        f"{'SI ankle':>8} {'GRF peak':>11} {'push-off':>11} {'peak power':>11}  fell towards",
+        f"{' ' * len(head)}  {'P/S':>7} {'[%]':>9} {'[%]':>7} {'[%]':>8} {'[%]':>8} "
+        f"{'P/S [BW]':>11} {'P/S [J]':>11} {'P/S [W]':>11}",
+    ]
+    for cell, r in zip(cells, rows, strict=True):
+        lines.append(
+            f"{cell}  {pair(r.stances_p, r.stances_s, 'd'):>7} "
+            f"{f(r.si_stance_time_pct, '+.1f'):>9} {f(r.si_grf_peak_pct, '+.1f'):>7} "
+            f"{f(r.si_step_length_pct, '+.1f'):>8} {f(r.si_ankle_range_pct, '+.1f'):>8} "
+            f"{pair(r.grf_peak_p_bw, r.grf_peak_s_bw, '.2f'):>11} "
+            f"{pair(r.push_off_p_j, r.push_off_s_j, '.2f'):>11} "
+            f"{pair(r.peak_power_p_w, r.peak_power_s_w, '.0f'):>11}  "
+            f"{r.fell_towards or ('-' if r.fell_at_s is None else 'n/a')}"
+        )
+    lines.append(
+        "prosthesis: P the prosthetic side, S the sound side, over their complete stances "
+        "before a fall (robian_control.prosthesis_gait); SI Robinson's symmetry index, "
+        "100 (P - S) / mean; '-': no prosthesis, or no complete stance of that side"
+    )
+    return lines

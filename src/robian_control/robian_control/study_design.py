@@ -1,8 +1,9 @@
 """The runs of a study: which parameter values each walk gets (its design of experiments).
 
-A study's dimensions are numeric leaves of the parameter file (dotted paths, e.g. body.mass)
-and two categorical ones, the scenario and the gait source. A design turns them into points,
-one dict {dimension: value} per walk:
+A study's dimensions are numeric leaves of the parameter file (dotted paths, e.g. body.mass,
+or prosthesis.stiffness of a run with a prosthesis) and three categorical ones, the scenario,
+the gait source and the prosthesis (none, or robian walk's --prosthesis SIDE:KIND). A design
+turns them into points, one dict {dimension: value} per walk:
 
 - one-at-a-time (the default): each value of each dimension alone, the rest nominal;
 - grid: every combination of the listed values;
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: Dimensions that are not numeric leaves of the parameter file.
-CATEGORICAL = ("scenario", "gait")
+CATEGORICAL = ("scenario", "gait", "prosthesis")
 #: The designs `robian study` knows.
 DESIGNS = ("one-at-a-time", "grid", "random", "lhs")
 
@@ -42,7 +43,7 @@ class Dimension:
 
     @property
     def categorical(self) -> bool:
-        """True for the scenario and gait dimensions."""
+        """True for the scenario, gait and prosthesis dimensions."""
         return self.key in CATEGORICAL
 
     @property
@@ -52,7 +53,8 @@ class Dimension:
 
 
 def parse_dimension(text: str) -> Dimension:
-    """'body.mass=24,26' (values), 'body.mass=20:110' (a range) or 'scenario=robian,human'.
+    """'body.mass=24,26' (values), 'body.mass=20:110' (a range), 'scenario=robian,human' or
+    'prosthesis=none,left:passive' (the values checked by study.with_prosthesis).
 
     Raises ValueError naming the bad part.
     """

@@ -16,7 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robian_control.evaluation import STANCE_LOAD_FRACTION, body_weight, stance_slips_mm
+from robian_control.evaluation import (
+    STANCE_LOAD_FRACTION,
+    body_weight,
+    prosthesis_of_arrays,
+    stance_slips_mm,
+)
+from robian_control.prosthesis_gait import fall_direction
 from robian_control.support import margin_series, margin_share, sole_outline
 from robian_control.zmp import ZMP_CUTOFF_HZ
 from robian_msgs_py import contract
@@ -36,6 +42,13 @@ class SoleTrace:
         self.rot: dict[str, list[np.ndarray]] = {s: [] for s in contract.SIDES}
         self.wrench: dict[str, list[np.ndarray]] = {s: [] for s in contract.SIDES}
         self.kind = ""
+        # the joints' states and the pelvis orientation, for a prosthesis's figures
+        # (prosthesis_figures: evaluation.prosthesis_of_arrays, as the bag's summary)
+        self.joint_names: list[str] = []
+        self.q: list[np.ndarray] = []
+        self.qd: list[np.ndarray] = []
+        self.effort: list[np.ndarray] = []
+        self.quat: list[np.ndarray] = []
 
     def _setup(self, model, joint_names) -> None:
         import mujoco
@@ -53,6 +66,7 @@ class SoleTrace:
         self._free = model.jnt_qposadr[model.body_jntadr[model.body("pelvis").id]]
         self._sites = {s: model.site(f"{s}_foot_sole").id for s in contract.SIDES}
         self.kind = model_kind(joint_names)
+        self.joint_names = list(joint_names)
 
     def __call__(self, sim, obs) -> bool:
         """Record the tick's observation obs of sim (robian_sim.sim_core)."""
@@ -71,6 +85,10 @@ class SoleTrace:
             self.pos[s].append(d.site_xpos[sid].copy())
             self.rot[s].append(d.site_xmat[sid].reshape(3, 3).copy())
             self.wrench[s].append(np.asarray(obs.foot_wrench[s], dtype=float).copy())
+        self.q.append(np.array(obs.q, dtype=float))
+        self.qd.append(np.array(obs.qd, dtype=float))
+        self.effort.append(np.array(obs.effort, dtype=float))
+        self.quat.append(np.array(obs.base_quat_wxyz, dtype=float))
         return False
 
     def poses(self) -> SolePoses:
@@ -135,3 +153,69 @@ def walk_figures(
         max_slip_mm=max(slips) if slips else 0.0,
         stances=len(slips),
     )
+
+
+#: The prosthesis figures of a study's row (StudyRow's fields of the same names; None: the
+#: run has no prosthesis, or the side had no complete stance, or the walk did not fall):
+#: stances_p / _s, the complete stances of the prosthetic / sound side; si_*_pct, Robinson's
+#: symmetry index [%] of the stance time, the GRF peak, the step length and the ankle range;
+#: grf_peak_p_bw / _s_bw [body weights], push_off_p_j / _s_j [J per stance], peak_power_p_w
+#: / _s_w [W]; fell_towards, which way the pelvis went (e.g. "forward and to the sound side
+#: (right)"). The walk summary's figures (robian_control.prosthesis_gait).
+PROSTHESIS_FIELDS = (
+    "stances_p",
+    "stances_s",
+    "si_stance_time_pct",
+    "si_grf_peak_pct",
+    "si_step_length_pct",
+    "si_ankle_range_pct",
+    "grf_peak_p_bw",
+    "grf_peak_s_bw",
+    "push_off_p_j",
+    "push_off_s_j",
+    "peak_power_p_w",
+    "peak_power_s_w",
+    "fell_towards",
+)
+
+
+def prosthesis_figures(trace: SoleTrace, side: str, fell_at_s: float | None) -> dict:
+    """The walk summary's prosthesis figures (evaluation.prosthesis_of_arrays, the same
+    stances and definitions as for the run's bag) of a traced composed run with a prosthesis
+    on side ("left" | "right"), read until fell_at_s [s] (None: it stood), flattened into
+    PROSTHESIS_FIELDS (a figure the walk did not give, e.g. no complete prosthetic stance
+    before the fall, is None: missing, never a number made up)."""
+    poses = trace.poses()
+    fig = prosthesis_of_arrays(
+        poses,
+        trace.joint_names,
+        np.array(trace.q),
+        np.array(trace.qd),
+        np.array(trace.effort),
+        side,
+        fell_at_s,
+    )
+    p, s, si = fig["prosthetic"], fig["sound"], fig["symmetry_pct"]
+
+    def num(v) -> float | None:
+        return None if v is None or not np.isfinite(v) else float(v)
+
+    towards = None
+    if fell_at_s is not None:  # the pelvis at the first fallen tick, as the summary's
+        k = int(np.argmax(poses.t >= fell_at_s))
+        towards = fall_direction(trace.quat[k], side)["towards"]
+    return {
+        "stances_p": p["stances"],
+        "stances_s": s["stances"],
+        "si_stance_time_pct": num(si["stance_time_s"]),
+        "si_grf_peak_pct": num(si["grf_peak_bw"]),
+        "si_step_length_pct": num(si["step_length_m"]),
+        "si_ankle_range_pct": num(si["ankle_range_deg"]),
+        "grf_peak_p_bw": num(p["grf_peak_bw"]),
+        "grf_peak_s_bw": num(s["grf_peak_bw"]),
+        "push_off_p_j": num(p["push_off_work_j"]),
+        "push_off_s_j": num(s["push_off_work_j"]),
+        "peak_power_p_w": num(p["peak_ankle_power_w"]),
+        "peak_power_s_w": num(s["peak_ankle_power_w"]),
+        "fell_towards": towards,
+    }
