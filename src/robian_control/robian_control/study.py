@@ -31,7 +31,7 @@ from robian_control.study_trace import (
     prosthesis_figures,
     walk_figures,
 )
-from robian_control.walk_params import aligned_neutral
+from robian_control.walk_params import aligned_neutral, keep_with_bag, write_params
 from robian_sim.gait import load_gait
 from robian_sim.gait.schedule import CYCLES
 from robian_sim.models.builder import check_body
@@ -325,6 +325,10 @@ def run_variation(
     )
     if run.status != 0:
         raise RuntimeError(f"{scenario} walk with {key or 'nominal'} aborted: {run.error}")
+    if bag is not None and Path(bag).is_dir():
+        # the bag says which body walked (and with which prosthesis), as robian walk's does:
+        # its summary and report read their figures for that body (evaluation.run_params)
+        keep_with_bag(str(write_params(params, Path(f"{bag}.logs"))), Path(bag))
     d = watch.displacement()
     # a fallen run's missing ticks count as outside the sole (until the run's duration)
     stages = load_gait(gait_source, cycles=cycles).stages
