@@ -337,9 +337,14 @@ class WalkSummary:
         return out
 
 
-def summarize(bag: Path, model_kind: str | None = None, stages=None) -> WalkSummary:
+def summarize(
+    bag: Path, model_kind: str | None = None, stages=None, prosthetic_side: str | None = None
+) -> WalkSummary:
     """WalkSummary of the run recorded in bag; stages: the run's schedule (a GaitLaws.stages,
-    for its cycles and walk windows; None: the paper's, schedule.STAGES)."""
+    for its cycles and walk windows; None: the paper's, schedule.STAGES); prosthetic_side:
+    "left" | "right", the side whose figures an intact run's prosthesis figures give as
+    "prosthetic" (the intact walk beside a walk with a prosthesis; None: only a run with a
+    prosthesis in its parameter file has them, on that prosthesis's side)."""
     wanted = {
         contract.ODOM.name,
         contract.JOINT_STATES.name,
@@ -392,8 +397,9 @@ def summarize(bag: Path, model_kind: str | None = None, stages=None) -> WalkSumm
         _rppp_ranges(s, js)
         params = run_params(bag)
         _zmp_and_legs(s, poses, js, stages, params)
-        if params is not None and params.get("prosthesis"):
-            side = params["prosthesis"]["side"]
+        # the prosthesis's side, else the side an intact run is read on as "prosthetic"
+        side = ((params or {}).get("prosthesis") or {}).get("side", prosthetic_side)
+        if side is not None:
             s.prosthesis = prosthesis_summary(poses, js, side, s.fell_at_s)
             if s.fell_at_s is not None:  # which way it fell, against the prosthesis's side
                 k = int(np.argmax(t >= s.fell_at_s))

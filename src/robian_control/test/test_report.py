@@ -582,3 +582,45 @@ def test_moving_masses_figure_reads_the_sliders_strokes_and_forces(robian_bag, f
     # the vertical slider holds its mass against gravity: its force is never near zero
     c = js.names.index("rppp_slide_z")
     assert np.median(js.data["effort"][:, c]) > 5.0
+
+
+def test_compare_sets_a_prosthesis_walk_beside_the_intact_walk(robian_bag, tmp_path):
+    """--compare INTACT for a run with a prosthesis in its parameter file: the prosthesis
+    figures of both walks with the check's verdicts, the torso wrench and the sliders of both
+    in prosthesis_compare.png, their RMS differences in summary.json. The 'prosthesis' run is
+    the shared bag's copy with a left ideal ankle declared (its messages the intact run's), so
+    every difference must be exactly zero and every figure the two walks have within."""
+    import shutil
+
+    import yaml
+
+    from robian_control.walk_params import body_params
+
+    pros = tmp_path / "with-ideal"
+    shutil.copytree(robian_bag, pros)
+    data = body_params(None, prosthesis="left:ideal")
+    (pros / contract.RUN_PARAMS_FILE).write_text(yaml.safe_dump(data, sort_keys=False))
+    rep = report.build_report(pros, tmp_path / "rep", log=None, compare=[robian_bag],
+                              only=["base"])  # fmt: skip
+    assert _png_ok(rep.figures["prosthesis_compare"])
+    pc = rep.summary["prosthesis_comparison"]
+    assert (pc["side"], pc["kind"], pc["intact"]) == ("left", "powered", str(robian_bag))
+    assert pc["torso_wrench_topic"] == contract.TORSO_WRENCH.name  # robian16: the embedded one
+    assert pc["torso_wrench_rms"] == {"Fx": 0.0, "Fy": 0.0, "Fz": 0.0, "Mx": 0.0, "My": 0.0}
+    assert pc["slider_rms_mm"] == {"rppp_slide_x": 0.0, "rppp_slide_z": 0.0, "rppp_slide_y": 0.0}
+    assert pc["pelvis_off_mm"] == 0.0 and pc["within_tolerance"] is True
+    verdicts = {(v["figure"], v["side"]): v for v in pc["verdicts"]}
+    assert verdicts[("outcome", "")]["within"] is True
+    assert verdicts[("distance_m", "")]["difference"] == 0.0
+    # 1 s has no complete stance: the per-side figures are missing on both, not "within"
+    assert verdicts[("push_off_work_j", "prosthetic")]["within"] is None
+    page = rep.index_path.read_text()
+    assert "<h2>The prosthesis against the intact walk</h2>" in page
+    assert 'src="prosthesis_compare.png"' in page and "push-off work [J]" in page
+    parser = _VisibleText()
+    parser.feed(page)
+    assert not _leaks("\n".join(parser.chunks))
+    # the intact walk is the first compared bag without a prosthesis; without one, none
+    from robian_control.report.fig_prosthesis import intact_of
+
+    assert intact_of([pros, robian_bag]) == robian_bag and intact_of([pros]) is None

@@ -34,6 +34,8 @@ from robian_control.report.fig_joints import (
     fig_gait_cycles,
     fig_joint_kinetics,
 )
+from robian_control.report.fig_prosthesis import CAPTION as PROSTHESIS_CAPTION
+from robian_control.report.fig_prosthesis import compare_prosthesis, intact_of
 from robian_control.report.fig_rppp import fig_rppp_motions
 from robian_control.report.fig_tracking import fig_tracking
 from robian_control.report.fig_zmp import fig_zmp
@@ -170,6 +172,7 @@ TITLES: dict[str, str] = {
     "tracking": "Joint tracking",
     "base": "Fig. 10: the walk, pelvis position and tilt",
     "comparison": "Runs compared",
+    "prosthesis_compare": "The prosthesis against the intact walk: torso wrench and RPPP strokes",
     "walk_summary": "Walk summary",
 }
 
@@ -302,12 +305,24 @@ def build_report(
         figures["comparison"] = out / "comparison.png"
         numbers["comparison"] = {"runs": list(runs)}
         log("  comparison.png")
+        # a walk with a prosthesis beside the intact walk (the first compared bag without one)
+        intact = intact_of([Path(b) for b in compare])
+        if (data.run_params() or {}).get("prosthesis") and intact is not None:
+            pc = compare_prosthesis(Path(bag), intact, out)
+            summary["prosthesis_comparison"] = pc
+            figures["prosthesis_compare"] = out / "prosthesis_compare.png"
+            numbers["prosthesis_compare"] = {"intact": run_label(intact)}
+            log("  prosthesis_compare.png")
     summary["coupling"] = {
         variant: numbers[name]["coupling"]
         for variant, name in (("embedded", "wrench_embedded"), ("inwalk", "wrench_inwalk"))
         if name in numbers
     }
-    captions = {**FIGURES, "comparison": COMPARISON_CAPTION}
+    captions = {
+        **FIGURES,
+        "comparison": COMPARISON_CAPTION,
+        "prosthesis_compare": PROSTHESIS_CAPTION,
+    }
     summary["figures"] = {
         n: {
             "file": figures[n].name,

@@ -109,6 +109,48 @@ def _comparison_table(runs: dict[str, dict]) -> str:
     return "\n".join(rows)
 
 
+def _prosthesis_table(pc: dict) -> str:
+    """HTML: the prosthesis figures of both walks side by side with the check's verdicts
+    (robian_control.prosthesis_check), and the RMS differences above the legs."""
+    e = html.escape
+
+    def num(v) -> str:
+        return "-" if v is None else v if isinstance(v, str) else f"{v:.3g}"
+
+    verdict = {True: "within", False: "OUTSIDE", None: "n/a"}
+    rows = [
+        f"<p>{e(pc['side'])} {e(pc['kind'])} prosthesis against the intact walk "
+        f"<code>{e(pc['intact'])}</code>: "
+        + e("within the tolerance" if pc["within_tolerance"] else "outside the tolerance")
+        + f"; pelvis up to {pc['pelvis_off_mm']:.1f} mm off the intact walk's.</p>",
+        "<table><tr><th>figure</th><th>side</th><th>intact</th><th>with the prosthesis</th>"
+        "<th>difference</th><th>tolerance</th><th>verdict</th></tr>",
+    ]
+    for v in pc["verdicts"]:
+        rel = "" if v["relative"] is None else f" ({100 * v['relative']:+.0f} %)"
+        cells = [v["label"], v["side"], num(v["intact"]), num(v["value"]),
+                 num(v["difference"]) + rel, v["tolerance"], verdict[v["within"]]]  # fmt: skip
+        rows.append("<tr>" + "".join(f"<td>{e(c)}</td>" for c in cells) + "</tr>")
+    rows.append("</table>")
+    rms = [f"{k} {v:.2f}" for k, v in pc["torso_wrench_rms"].items() if v is not None]
+    names = {
+        "rppp_slide_x": "forward slider",
+        "rppp_slide_z": "vertical slider",
+        "rppp_slide_y": "lateral slider",
+    }
+    sl = [f"{names.get(k, k)} {v:.1f} mm" for k, v in pc["slider_rms_mm"].items() if v is not None]
+    rows.append(
+        "<p>RMS differences until the first fall of either walk: torso wrench ("
+        + e(str(pc.get("torso_wrench_topic")))
+        + ") "
+        + e(", ".join(rms) or "-")
+        + " [N, N m]; sliders "
+        + e(", ".join(sl) or "-")
+        + ".</p>"
+    )
+    return "\n".join(rows)
+
+
 def render_index(summary: dict) -> str:
     """index.html: the headline numbers, every figure with its caption, the skipped list."""
     e = html.escape
@@ -132,6 +174,9 @@ def render_index(summary: dict) -> str:
     runs = summary.get("comparison")
     if runs:
         parts += ["<h2>Runs compared</h2>", _comparison_table(runs)]
+    pc = summary.get("prosthesis_comparison")
+    if pc:
+        parts += ["<h2>The prosthesis against the intact walk</h2>", _prosthesis_table(pc)]
     for name, fig in summary.get("figures", {}).items():
         parts.append(
             f'<figure id="{e(name)}"><h2>{e(fig.get("title", name))}</h2>'
