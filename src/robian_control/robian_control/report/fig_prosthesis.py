@@ -85,7 +85,7 @@ def compare_prosthesis(bag: Path, intact: Path, out: Path) -> dict[str, Any]:
     plt = _plt()
     fig, axes = plt.subplots(5, 2, figsize=(14, 12), sharex=True)
     t_end = max(float(data.odom().t[-1]), float(ref.odom().t[-1]))
-    for ax in axes.flat:
+    for ax in [*axes[:, 0], *axes[:3, 1]]:  # the two lower right panels hold the text
         shade_stages(ax, 0.0, t_end, label=ax is axes[0][0])
         ax.grid(alpha=0.3)
         if until is not None:
