@@ -4,10 +4,11 @@ Plain arrays in, figures out (evaluation.summarize feeds it from the bag). Per s
 complete stances (the load spans of one footprint, together at least MIN_STANCE_S, that
 start and end inside the record: the initial and final double stances are no gait
 stances): the mean stance time, the mean per-stance peak of the vertical ground reaction
-(in body weights), the mean step length (at each touchdown of the side, how far its sole
-lands ahead of the other one's), the ankle pitch range over the gait, and the ankle's
-push-off: the mean positive work per stance and the peak power of the ankle moment (effort
-x velocity of the ankle pitch joint, as recorded in /joint_states).
+(in body weights, over GRF_MEAN_S: the loading peak, not the landing's impact; the impact
+peak, the largest sample, beside it), the mean step length (at each touchdown of the side,
+how far its sole lands ahead of the other one's), the ankle pitch range over the gait, and
+the ankle's push-off: the mean positive work per stance and the peak power of the ankle
+moment (effort x velocity of the ankle pitch joint, as recorded in /joint_states).
 
 The symmetry index is Robinson et al.'s (1987, "Use of force platform variables to quantify
 the effects of chiropractic manipulation on gait symmetry", J Manipulative Physiol Ther
@@ -33,6 +34,14 @@ MIN_STANCE_S = 0.1
 #: stance (one footprint): a landing foot that bounces off for a few ticks, or unloads a
 #: moment as the other lands (robian16's stiff sole does both), has not stepped.
 FOOTPRINT_M = 0.02
+#: The vertical ground reaction's peak is read on its mean over this window [s] (10 ticks
+#: at 500 Hz, a moving mean whose response first vanishes at 50 Hz): the rigid soles' heel
+#: strike is a spike of one tick (robian16: 2.3 to 5 BW against a loading peak of about 1.25
+#: BW) whose height depends on how the touchdown falls between physics steps, so a per-sample
+#: peak compares impacts that a millimetre of landing height changes (the ideal check's sound
+#: side read 4.35 against 3.64 BW while the 20 ms peaks agree within 1 %). Gait labs read the
+#: loading peak of force plates low-passed the same way; the impact peak is kept beside it.
+GRF_MEAN_S = 0.02
 
 
 def symmetry_index(prosthetic: float, sound: float) -> float | None:
@@ -75,12 +84,13 @@ class SideGait:
 
     stances: int
     stance_time_s: float
-    grf_peak_bw: float  # mean per-stance peak vertical ground reaction [body weights]
+    grf_peak_bw: float  # mean per-stance peak of the GRF_MEAN_S mean vertical GRF [BW]
     step_length_m: float
     ankle_min_deg: float
     ankle_max_deg: float
     push_off_work_j: float  # mean positive ankle work per stance [J]
     peak_ankle_power_w: float
+    impact_peak_bw: float = float("nan")  # mean per-stance largest sample of the GRF [BW]
 
     @property
     def ankle_range_deg(self) -> float:
@@ -101,7 +111,8 @@ def side_gait(
     """One side's figures from samples at times t [s]: fz its vertical ground reaction [N],
     x and other_x the forward positions [m] of its sole and the other one's, ankle [rad],
     ankle_velocity [rad/s] and ankle_effort [N m] of its ankle pitch joint, weight the body
-    weight [N] (> 0)."""
+    weight [N] (> 0). The GRF peak is that of the mean over GRF_MEAN_S (impact_peak_bw: of
+    the samples)."""
     if not weight > 0:
         raise ValueError(f"body weight {weight} N must be > 0")
     t = np.asarray(t, dtype=float)
@@ -121,17 +132,26 @@ def side_gait(
         # trapezoidal rule on the positive part (J = W s)
         works.append(float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t[k0:k1]))))
         peaks.append(float(power[k0:k1].max()))
+    fz = np.asarray(fz, dtype=float)
+    window = max(1, int(round(GRF_MEAN_S / float(np.median(np.diff(t))))))
+
+    def loading_peak(k0: int, k1: int) -> float:
+        f = fz[k0:k1]
+        n = min(window, len(f))  # a stance shorter than the window: its mean
+        return float(np.max(np.convolve(f, np.full(n, 1.0 / n), mode="valid")))
+
     gait = slice(spans[0][0], spans[-1][1])  # the ankle over this side's gait, swings included
     a = np.degrees(np.asarray(ankle, dtype=float)[gait])
     return SideGait(
         stances=len(spans),
         stance_time_s=float(np.mean([t[k1 - 1] - t[k0] for k0, k1 in spans])),
-        grf_peak_bw=float(np.mean([np.max(fz[k0:k1]) for k0, k1 in spans]) / weight),
+        grf_peak_bw=float(np.mean([loading_peak(k0, k1) for k0, k1 in spans]) / weight),
         step_length_m=float(np.mean([x[k0] - other_x[k0] for k0, _ in spans])),
         ankle_min_deg=float(a.min()),
         ankle_max_deg=float(a.max()),
         push_off_work_j=float(np.mean(works)),
         peak_ankle_power_w=float(max(peaks)),
+        impact_peak_bw=float(np.mean([np.max(fz[k0:k1]) for k0, k1 in spans]) / weight),
     )
 
 
@@ -209,7 +229,8 @@ def summary_lines(fig: dict) -> list[str]:
         f"  stance time    {p['stance_time_s']:.3f} / {s['stance_time_s']:.3f} s, "
         f"{pct('stance_time_s')}",
         f"  GRF peak       {p['grf_peak_bw']:.2f} / {s['grf_peak_bw']:.2f} BW, "
-        f"{pct('grf_peak_bw')}",
+        f"{pct('grf_peak_bw')} (over {1e3 * GRF_MEAN_S:.0f} ms; impact "
+        f"{p['impact_peak_bw']:.2f} / {s['impact_peak_bw']:.2f} BW)",
         f"  step length    {p['step_length_m']:.3f} / {s['step_length_m']:.3f} m, "
         f"{pct('step_length_m')}",
         f"  ankle range    {p['ankle_min_deg']:+.1f}..{p['ankle_max_deg']:+.1f} / "

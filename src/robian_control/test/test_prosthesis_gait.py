@@ -61,7 +61,9 @@ def test_side_figures_and_their_symmetry():
     pros = _gait(0.54, 0.99, 0.27, 5.0)
     assert sound.stances == 4
     assert sound.stance_time_s == pytest.approx(0.60, abs=2.5 / RATE)
-    assert sound.grf_peak_bw == pytest.approx(1.10, rel=1e-4)
+    # the peak of the 20 ms mean: a 0.6 s half-sine's top loses (pi 0.02 / 0.6)^2 / 24
+    assert sound.grf_peak_bw == pytest.approx(1.10, rel=1e-3)
+    assert sound.impact_peak_bw == pytest.approx(1.10, rel=1e-4)  # its largest sample
     assert sound.step_length_m == pytest.approx(0.30)
     assert sound.ankle_min_deg == pytest.approx(-10.0, abs=0.01)
     assert sound.ankle_range_deg == pytest.approx(20.0, abs=0.02)
@@ -110,3 +112,22 @@ def test_a_landing_bounce_does_not_split_a_stance():
     spans = complete_stances(load, 0.5)
     assert spans == [(3, 13), (16, 46), (56, 76)]
     assert footprints(spans, x) == [(3, 46), (56, 76)]
+
+
+def test_the_grf_peak_is_the_loading_peak_not_a_one_tick_impact():
+    """The heel strike of a rigid sole is a spike of one tick: the GRF peak reads the 20 ms
+    mean's (the loading), the impact peak the spike; two landings whose spikes differ
+    (2.25 and 3.65 BW, the ideal check's sound side) give the same GRF peak."""
+    peaks = []
+    for spike in (2.25, 3.65):
+        t = np.arange(0.0, 3.0, 1.0 / RATE)
+        fz = np.zeros_like(t)
+        s = (t >= 1.0) & (t <= 1.75)
+        fz[s] = 1.2 * WEIGHT * np.sin(math.pi * (t[s] - 1.0) / 0.75) + 0.1 * WEIGHT
+        fz[np.argmax(s)] = spike * WEIGHT  # the touchdown's tick
+        x = np.zeros_like(t)
+        g = side_gait(t, fz, x, x, x, x, x, WEIGHT)
+        assert g.stances == 1 and g.impact_peak_bw == pytest.approx(spike)
+        peaks.append(g.grf_peak_bw)
+    assert peaks[0] == pytest.approx(1.3, abs=0.01)  # the half-sine's top and its offset
+    assert peaks[1] == pytest.approx(peaks[0], rel=1e-9)
