@@ -1,10 +1,10 @@
 """The MuJoCo simulation core behind sim_node: plain Python, no ROS.
 
-One control tick = `substeps` physics steps in a single `mj_step(m, d, nstep)`
-call, so that the joint PD (MuJoCo position actuators, see robian_sim.models.pd_ctrl) and the
-contact model run in C. Python touches the simulation once per tick: it writes
-the actuator set-points, steps, and reads what a robot's sensors would report
-(`Observation`).
+One control tick = `substeps` physics steps (mj_step), so that the joint PD (MuJoCo
+position actuators, see robian_sim.models.pd_ctrl) and the contact model run in C. Python
+touches the simulation once per tick and physics step: it writes the actuator set-points,
+steps, sums the joints' torques of each step (the tick's mean effort) and reads what a
+robot's sensors would report (`Observation`).
 
 Besides the walking model, the core owns the *embedded* realistic upper body
 (paper III.A): the 13-DOF upper part welded at the down-torso centre of mass
@@ -209,6 +209,10 @@ class Simulation:
         self.dt = float(model.opt.timestep)
         self.substeps = substeps_per_tick(self.dt, self.control_rate)
         self.tick = 0
+        # the joints' torque [N m or N] averaged over the last tick's physics steps, and the
+        # tick it belongs to (observe's effort; None before the first step)
+        self._effort_mean: np.ndarray | None = None
+        self._effort_tick = -1
         self.embedded = embedded
         self._qadr, self._dadr = _joint_indices(model, self.joint_names)
         self._act = _actuator_indices(model, self.actuated)
@@ -380,8 +384,22 @@ class Simulation:
             d.ctrl[self._act] = d.qpos[self._act_qadr]
             for a in self._motor_of_joint.values():  # a motor's drive damping alone
                 d.ctrl[a] = 0.0
-        mujoco.mj_step(m, d, nstep=self.substeps)
+        # one step at a time, summing each step's joint torques: /joint_states' effort is
+        # their mean over the tick, the torque that acted on the joint over it (effort x the
+        # joint's motion is its work). The last step's torque alone is not: a servo's PD
+        # follows q within the tick, a powered ankle's commanded torque is held over it, so
+        # the two sides of the prosthesis check measured different things (the intact ankle's
+        # push-off work read 0.95 J where its tick-mean torque does 1.29 J: docs/prosthesis.md)
+        dadr = self._dadr
+        acc = np.zeros(len(dadr))
+        for _ in range(self.substeps):
+            mujoco.mj_step(m, d)
+            # the forward pass of this step: the torques that acted over it
+            acc += d.qfrc_actuator[dadr]
+            acc += d.qfrc_passive[dadr]
+        self._effort_mean = acc / self.substeps
         self.tick += 1
+        self._effort_tick = self.tick
         # MuJoCo resets the state silently (with a warning counter) when it
         # meets a NaN or huge value: a reset robot must not pass for a walk.
         # One read of the counters and one dot product per state vector (NaN and inf
@@ -470,7 +488,10 @@ class Simulation:
         # a second forward pass per tick that would cost a third of the physics.
         q = d.qpos[self._qadr]  # index arrays: numpy copies already
         qd = d.qvel[self._dadr]
-        effort = d.qfrc_actuator[self._dadr] + d.qfrc_passive[self._dadr]
+        if self._effort_tick == self.tick and self._effort_mean is not None:
+            effort = self._effort_mean.copy()  # the mean over the tick's physics steps
+        else:  # before the first step (tick 0): the torques at the current state
+            effort = d.qfrc_actuator[self._dadr] + d.qfrc_passive[self._dadr]
         b = self._base_qadr
         quat = d.qpos[b + 3 : b + 7].copy()
         bd = self._base_dadr
