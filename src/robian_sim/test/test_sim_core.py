@@ -187,3 +187,30 @@ def test_plain_float_foot_wrench_is_numpys_to_rounding():
             assert err <= 1e-12 * scale, (k, side, err, scale)
             nonzero += bool(np.any(fast[side][3:] != 0.0))
     assert nonzero > 300  # the moments were really exercised (600 foot-ticks)
+
+
+def test_effort_is_the_mean_torque_of_the_ticks_physics_steps():
+    """A 500 Hz tick's effort is the mean of what its two 1 ms steps applied: the same state
+    and set-points stepped as two 1000 Hz ticks (one physics step each, whose effort is that
+    step's torque) give the same motion, and the mean of their efforts. The last step's
+    torque alone differs from it wherever a servo's PD moves within the tick."""
+    fast, _ = build_simulation("robian16", control_rate=1000.0, with_embedded=False)
+    slow, _ = build_simulation("robian16", control_rate=500.0, with_embedded=False)
+    for sim in (fast, slow):
+        sim.reset_standing()
+    # a brisk set-point step on the legs: their servos' torques change within the tick
+    q0 = slow.observe().q
+    legs = [n for n in contract.ROBIAN16_ACTUATED if "knee" in n or "ankle_pitch" in n]
+    target = np.array([q0[slow.joint_names.index(n)] for n in legs]) + 0.05
+    for sim in (fast, slow):
+        sim.apply_command(legs, target, np.zeros(len(legs)))
+    slow.step()
+    efforts = []
+    for _ in range(2):
+        fast.step()
+        efforts.append(fast.observe().effort)
+    a, b = slow.observe(), fast.observe()
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.qd, b.qd)  # the same two steps
+    assert a.effort == pytest.approx(0.5 * (efforts[0] + efforts[1]), abs=1e-9)
+    k = slow.joint_names.index(legs[0])
+    assert abs(efforts[1][k] - efforts[0][k]) > 1.0  # the servo's torque moved in the tick
