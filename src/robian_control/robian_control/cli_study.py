@@ -216,6 +216,7 @@ def main(argv: list[str], prog: str) -> int:
                 "setup": args.setup,
                 "gait": args.gait,
                 "params": str(args.params) if args.params else "(shipped)",
+                "prosthesis": getattr(args, "prosthesis", None),
                 "runs": len(jobs),
             }
         )

@@ -123,3 +123,36 @@ def test_the_row_carries_the_prosthesis_figures_through_the_store(tmp_path):
     table = format_table([intact, row], labels=["(nominal)", "prosthesis=left:passive"])
     assert "1/1" in table and "4.75/1.10" in table and "to the sound side (right)" in table
     assert "-/-" in table  # the intact run's figures are missing, not zero
+
+
+def test_study_plot_draws_the_prosthesis_figures_where_the_runs_have_them(tmp_path):
+    """The push-off figure against the stiffness, the nominal run at its prosthesis's
+    stiffness (study.json's --prosthesis); a run without the figure is not drawn."""
+    from robian_control.report.fig_study import plot_store
+
+    keys = ["prosthesis.stiffness"]
+    store = StudyStore(tmp_path, keys, OUTCOME_FIELDS)
+    store.write_definition({"prosthesis": "left:passive"})
+    seen = []
+    for run_id, k, push in (("n", None, 1.6), ("a", 130.0, 4.4), ("b", 428.0, None)):
+        row = StudyRow("", None, 3.0, 3.0, 0.4, 0.0, 31.0, 25.0, 9.0, stances_p=1,
+                       push_off_p_j=push)  # fmt: skip
+        point = {} if k is None else {"prosthesis.stiffness": k}
+        job = StudyJob(run_id, label(point), point, "robian", {}, 9.0)
+        store.add(cli_study._store_row(JobResult(job, row, "", 1, "local"), keys))
+    import matplotlib.axes
+
+    real = matplotlib.axes.Axes.scatter
+
+    def scatter(ax, x, y, *a, **kw):  # every figure's points, the push-off's among them
+        seen.append(sorted(zip(x, y, strict=True)))
+        return real(ax, x, y, *a, **kw)
+
+    matplotlib.axes.Axes.scatter = scatter
+    try:
+        files = plot_store(tmp_path, tmp_path / "plot")
+    finally:
+        matplotlib.axes.Axes.scatter = real
+    assert tmp_path / "plot" / "push_off_p_j_vs_prosthesis_stiffness.png" in files
+    # the nominal run at the shipped passive ankle's 142.5 N m/rad; the 428 run has no figure
+    assert [(130.0, 4.4), (142.5, 1.6)] in seen

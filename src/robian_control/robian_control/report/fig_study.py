@@ -11,14 +11,15 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from typing import Any
 
 from robian_control.report.common import _plt, _save, readable
-from robian_control.study import StudyRow
+from robian_control.study import StudyRow, with_prosthesis
 from robian_control.study_map import BODY_KEYS, draw_stability_map
-from robian_control.study_store import read_runs
+from robian_control.study_store import DEFINITION_FILE, read_runs
 from robian_msgs_py.cli.common import UsageError, parser
 from robian_sim.params import load_params
 
@@ -29,10 +30,24 @@ FIGURES = {
     "max_tilt_deg": "largest trunk tilt [deg]",
     "fell_at_s": "time of the fall [s]",
 }
+#: A study with a prosthesis (its runs' rows carry these, study_trace.PROSTHESIS_FIELDS):
+#: drawn when a run has the figure (a walk that fell before a complete prosthetic stance
+#: has none, and is not drawn at a made-up value).
+PROSTHESIS_FIGURES = {
+    "push_off_p_j": "prosthetic ankle push-off work per stance [J]",
+    "si_grf_peak_pct": "GRF peak symmetry index, prosthetic against sound [%]",
+    "si_stance_time_pct": "stance time symmetry index [%]",
+}
 
 
 def _axis(key: str) -> str:
-    units = {"body.mass": " [kg]", "body.height": " [m]", "contact.friction": " [-]"}
+    units = {
+        "body.mass": " [kg]",
+        "body.height": " [m]",
+        "contact.friction": " [-]",
+        "prosthesis.stiffness": " [N m/rad]",
+        "prosthesis.damping": " [N m s/rad]",
+    }
     return readable(key).replace(".", " ") + units.get(key, "")
 
 
@@ -90,13 +105,14 @@ def figure_against(runs: list, key: str, figure: str, path: Path, nominal: dict)
             (_value(r, key, nominal), r[figure])
             for r in runs
             if r["status"] == "ok" and (r["fell_at_s"] is not None) == fell
-            and r[figure] is not None and _value(r, key, nominal) is not None
+            and r.get(figure) is not None and _value(r, key, nominal) is not None
         ]  # fmt: skip
         if pts:
             ax.scatter(*zip(*pts, strict=True), **style)
+    label = {**FIGURES, **PROSTHESIS_FIGURES}[figure]
     ax.set_xlabel(_axis(key))
-    ax.set_ylabel(FIGURES[figure])
-    ax.set_title(f"{FIGURES[figure].split(' [')[0]} against {_axis(key).split(' [')[0]}")
+    ax.set_ylabel(label)
+    ax.set_title(f"{label.split(' [')[0]} against {_axis(key).split(' [')[0]}")
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
@@ -115,6 +131,9 @@ def plot_store(store: Path, out: Path, x: str | None = None, y: str | None = Non
         if k is not None and k not in dims:
             raise ValueError(f"{k!r} is no numeric dimension of this study; known: {dims}")
     params = load_params()
+    choice = _definition(store).get("prosthesis")
+    if choice:  # the nominal run's prosthesis (study --prosthesis): its section's numbers
+        params = with_prosthesis(params, choice)
     nominal = {k: _leaf(params, k) for k in dims}
     out.mkdir(parents=True, exist_ok=True)
     files = []
@@ -129,13 +148,25 @@ def plot_store(store: Path, out: Path, x: str | None = None, y: str | None = Non
         files.append(out / "stability_map.png")
         stability_map(runs, x, y, files[-1], nominal)
     fell = any(r["status"] == "ok" and r["fell_at_s"] is not None for r in runs)
+    shown = list(FIGURES) + [
+        f for f in PROSTHESIS_FIGURES if any(r.get(f) is not None for r in runs)
+    ]
     for key in dims:
-        for figure in FIGURES:
+        for figure in shown:
             if figure == "fell_at_s" and not fell:
                 continue  # no run fell: nothing to draw
             files.append(out / f"{figure}_vs_{key.replace('.', '_')}.png")
             figure_against(runs, key, figure, files[-1], nominal)
     return files
+
+
+def _definition(store: Path) -> dict[str, Any]:
+    """The store's study.json (how the study was asked for; {} if there is none)."""
+    root = Path(store) if Path(store).is_dir() else Path(store).parent  # DIR or its runs.csv
+    try:
+        return json.loads((root / DEFINITION_FILE).read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 def _leaf(params: dict, key: str) -> float | None:
