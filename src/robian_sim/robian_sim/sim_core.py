@@ -213,6 +213,7 @@ class Simulation:
         # tick it belongs to (observe's effort; None before the first step)
         self._effort_mean: np.ndarray | None = None
         self._effort_tick = -1
+        self._effort_acc = np.zeros(model.nv)
         self.embedded = embedded
         self._qadr, self._dadr = _joint_indices(model, self.joint_names)
         self._act = _actuator_indices(model, self.actuated)
@@ -390,14 +391,15 @@ class Simulation:
         # follows q within the tick, a powered ankle's commanded torque is held over it, so
         # the two sides of the prosthesis check measured different things (the intact ankle's
         # push-off work read 0.95 J where its tick-mean torque does 1.29 J: docs/prosthesis.md)
-        dadr = self._dadr
-        acc = np.zeros(len(dadr))
+        acc = self._effort_acc
+        acc[:] = 0.0
         for _ in range(self.substeps):
             mujoco.mj_step(m, d)
-            # the forward pass of this step: the torques that acted over it
-            acc += d.qfrc_actuator[dadr]
-            acc += d.qfrc_passive[dadr]
-        self._effort_mean = acc / self.substeps
+            # the forward pass of this step: the torques that acted over it (whole vectors,
+            # in place: cheaper than indexing the joints at every step)
+            acc += d.qfrc_actuator
+            acc += d.qfrc_passive
+        self._effort_mean = acc[self._dadr] / self.substeps
         self.tick += 1
         self._effort_tick = self.tick
         # MuJoCo resets the state silently (with a warning counter) when it
