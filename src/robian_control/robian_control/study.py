@@ -295,13 +295,16 @@ def run_variation(
     gait_source: str = "normative",
     bag: Path | None = None,
     cycles: int = CYCLES,
+    prosthetic_side: str | None = None,
 ) -> StudyRow:
     """One composed walk of scenario ("robian" | "human") with params, until duration [s] or
     the first fallen tick; key/value only label the row. human_setup: a
     human_balance.SETUPS name for the human scenario (None: its default, balanced);
     gait_source: "normative" or a recording (robian walk --gait); bag: record the walk
     into this bag directory (None: no bag); cycles: established cycles of the schedule
-    (the paper's 2)."""
+    (the paper's 2); prosthetic_side: the side an intact walk's prosthesis figures read as
+    "prosthetic" (the study's prosthesis=none beside its prosthetic runs; None: an intact
+    walk has none)."""
     if not duration > 0:
         raise ValueError(f"duration must be > 0 s, got {duration}")
     watch = OutcomeWatch()
@@ -333,8 +336,8 @@ def run_variation(
     # a fallen run's missing ticks count as outside the sole (until the run's duration)
     stages = load_gait(gait_source, cycles=cycles).stages
     fig = walk_figures(trace.poses(), stages, params, duration)
-    pros = params.get(PROSTHESIS_DIM)
-    pfig = prosthesis_figures(trace, pros["side"], watch.fell_at_s) if pros else {}
+    side = (params.get(PROSTHESIS_DIM) or {}).get("side", prosthetic_side)
+    pfig = prosthesis_figures(trace, side, watch.fell_at_s) if side else {}
     return StudyRow(
         key, value, watch.fell_at_s, watch.sim_s, float(d[0]), float(d[1]),
         watch.max_tilt_deg, watch.model_mass_kg, time.perf_counter() - t0,
@@ -357,15 +360,19 @@ def run_point(
     """One composed walk at a study point: params with the point's numeric dimensions set,
     its scenario and gait (if it names them, else scenario and gait_source); duration [s];
     bag: record it there (None: no bag); cycles: as run_variation's.
-    A one-dimension numeric point labels the row (key, value); others carry no label."""
+    A one-dimension numeric point labels the row (key, value); others carry no label.
+    An intact point (prosthesis=none) of a study whose params have a prosthesis gets the
+    prosthesis figures with that prosthesis's side read as "prosthetic": the intact walk's
+    reference for the study's other rows."""
     p = varied_point(params, point)
+    base_side = (params.get(PROSTHESIS_DIM) or {}).get("side")
     numeric = [(k, v) for k, v in point.items() if k not in CATEGORICAL]
     key, value = (
         (numeric[0][0], float(numeric[0][1])) if len(point) == 1 and numeric else ("", None)
     )
     return run_variation(
         str(point.get("scenario", scenario)), p, key, value, duration, human_setup,
-        str(point.get("gait", gait_source)), bag, cycles,
+        str(point.get("gait", gait_source)), bag, cycles, base_side,
     )  # fmt: skip
 
 

@@ -156,3 +156,22 @@ def test_study_plot_draws_the_prosthesis_figures_where_the_runs_have_them(tmp_pa
     assert tmp_path / "plot" / "push_off_p_j_vs_prosthesis_stiffness.png" in files
     # the nominal run at the shipped passive ankle's 142.5 N m/rad; the 428 run has no figure
     assert [(130.0, 4.4), (142.5, 1.6)] in seen
+
+
+def test_the_choice_reaches_the_walked_model_and_the_intact_row_has_figures():
+    """Two 0.1 s composed walks (real MuJoCo): the passive keel's mass (1.33 % of the body
+    for de Leva's 1.37 %) is in the compiled model, and the intact point of a study with a
+    prosthesis gets the prosthesis figures (read on that side: 0 complete stances so far,
+    not None), the intact reference of the study's other rows."""
+    from robian_control.study import run_point
+    from robian_control.walk_params import body_params
+
+    base = body_params(None, prosthesis="left:passive")
+    passive = run_point("robian", base, {}, duration=0.1)
+    intact = run_point("robian", base, {"prosthesis": "none"}, duration=0.1)
+    assert intact.model_mass_kg == pytest.approx(25.0, abs=1e-9)
+    # the keel (1/75 of body mass) in place of de Leva's foot (1.37 %)
+    assert passive.model_mass_kg == pytest.approx(25.0 - (0.0137 - 1.0 / 75.0) * 25.0, abs=1e-6)
+    assert (intact.stances_p, intact.stances_s) == (0, 0)
+    assert (passive.stances_p, passive.stances_s) == (0, 0)
+    assert run_point("robian", load_params(), {}, duration=0.1).stances_p is None
