@@ -110,7 +110,9 @@ def compare_prosthesis(bag: Path, intact: Path, out: Path) -> dict[str, Any]:
     ja, jb = ref.joint_states(), data.joint_states()
     for (name, label), ax in zip(SLIDERS, axes[:3, 1], strict=True):
         if name not in ja.names or name not in jb.names:
-            ax.set_title(f"no {label.split(' (')[0]} (the model has no RPPP)", fontsize=9)
+            ax.axis("off")  # human25: no moving masses to draw
+            ax.text(0.0, 0.5, f"no {label.split(' (')[0]}: the model has no RPPP", fontsize=9,
+                    transform=ax.transAxes)  # fmt: skip
             continue
         qa = ja.data["q"][:, [ja.names.index(name)]]
         qb = jb.data["q"][:, [jb.names.index(name)]]
