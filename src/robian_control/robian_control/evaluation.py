@@ -337,9 +337,14 @@ class WalkSummary:
         return out
 
 
-def summarize(bag: Path, model_kind: str | None = None, stages=None) -> WalkSummary:
+def summarize(
+    bag: Path, model_kind: str | None = None, stages=None, prosthetic_side: str | None = None
+) -> WalkSummary:
     """WalkSummary of the run recorded in bag; stages: the run's schedule (a GaitLaws.stages,
-    for its cycles and walk windows; None: the paper's, schedule.STAGES)."""
+    for its cycles and walk windows; None: the paper's, schedule.STAGES); prosthetic_side:
+    "left" | "right", the side whose figures an intact run's prosthesis figures give as
+    "prosthetic" (the intact walk beside a walk with a prosthesis; None: only a run with a
+    prosthesis in its parameter file has them, on that prosthesis's side)."""
     wanted = {
         contract.ODOM.name,
         contract.JOINT_STATES.name,
@@ -392,8 +397,9 @@ def summarize(bag: Path, model_kind: str | None = None, stages=None) -> WalkSumm
         _rppp_ranges(s, js)
         params = run_params(bag)
         _zmp_and_legs(s, poses, js, stages, params)
-        if params is not None and params.get("prosthesis"):
-            side = params["prosthesis"]["side"]
+        # the prosthesis's side, else the side an intact run is read on as "prosthetic"
+        side = ((params or {}).get("prosthesis") or {}).get("side", prosthetic_side)
+        if side is not None:
             s.prosthesis = prosthesis_summary(poses, js, side, s.fell_at_s)
             if s.fell_at_s is not None:  # which way it fell, against the prosthesis's side
                 k = int(np.argmax(t >= s.fell_at_s))
@@ -472,10 +478,32 @@ def prosthesis_summary(
     by_stamp = {cv.time_to_ns(m.header.stamp): m for m in js}
     n = poses.n if fell_at_s is None else int(np.searchsorted(poses.t, fell_at_s))
     states = [by_stamp[int(st)] for st in poses.stamps[:n]]
-    names = list(states[0].name)
-    pos = np.array([m.position for m in states])
-    vel = np.array([m.velocity for m in states])
-    eff = np.array([m.effort for m in states])
+    return prosthesis_of_arrays(
+        poses,
+        list(states[0].name),
+        np.array([m.position for m in states]),
+        np.array([m.velocity for m in states]),
+        np.array([m.effort for m in states]),
+        side,
+        fell_at_s,
+    )
+
+
+def prosthesis_of_arrays(
+    poses: SolePoses,
+    names: list[str],
+    pos: np.ndarray,
+    vel: np.ndarray,
+    eff: np.ndarray,
+    side: str,
+    fell_at_s: float | None = None,
+) -> dict:
+    """prosthesis_summary's figures from the joints' states tick by tick (the bag's
+    /joint_states or a study's trace of a composed run: one implementation for both):
+    names, the joints; pos [rad], vel [rad/s], eff [N m], (ticks, joints) arrays at the
+    first ticks of poses (at least until fell_at_s [s], where the figures stop)."""
+    n = poses.n if fell_at_s is None else int(np.searchsorted(poses.t, fell_at_s))
+    pos, vel, eff = pos[:n], vel[:n], eff[:n]
     sides = {}
     for sd in contract.SIDES:
         other = "right" if sd == "left" else "left"
