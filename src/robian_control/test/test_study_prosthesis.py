@@ -60,8 +60,8 @@ def test_the_prosthesis_dimension_builds_each_runs_section():
 
 def test_bad_prosthesis_values_are_refused_with_what_is_allowed():
     params = load_params()
-    with pytest.raises(ParameterError, match=r"prosthesis = 'left:esr'; allowed: none, left:"):
-        varied_point(params, {"prosthesis": "left:esr"})
+    with pytest.raises(ParameterError, match=r"prosthesis = 'left:carbon'; allowed: none, left:"):
+        varied_point(params, {"prosthesis": "left:carbon"})
     with pytest.raises(ParameterError, match=r"prosthesis.stiffness = 200000.0 .*\[0.0, 100000"):
         varied_point(params, {"prosthesis": "left:passive", "prosthesis.stiffness": 2e5})
     with pytest.raises(ValueError, match="the run has no prosthesis .*--prosthesis SIDE:KIND"):
@@ -75,7 +75,7 @@ def test_bad_prosthesis_values_are_refused_with_what_is_allowed():
 
 def test_the_cli_refuses_a_bad_prosthesis_dimension_before_any_walk(capsys):
     for argv, message in (
-        (["--vary", "prosthesis=left:esr"], "prosthesis = 'left:esr'; allowed: none"),
+        (["--vary", "prosthesis=left:carbon"], "prosthesis = 'left:carbon'; allowed: none"),
         (["--vary", "prosthesis.stiffness=71,285"], "the run has no prosthesis"),
         (
             ["--prosthesis", "left:passive", "--vary", "prosthesis.stiffness=-1"],
