@@ -83,7 +83,8 @@ class PlanOptions:
     over the established cycles (blend_human; 0: the ZMP-consistent plan as it is),
     ramped in and out over human_blend_ramp [s] around the cycles; human_blend_swing_only:
     blend only while the foot swings, ramped over human_blend_swing_ramp [s] after the
-    lift-off and before the touchdown (a stance leg bent away from the IK moves the body
+    lift-off and before the touchdown (a pair: (after the lift-off, before the
+    touchdown)) (a stance leg bent away from the IK moves the body
     off the plan: every blend of the stance legs measured fell, docs/architecture.md,
     "Legs closer to the human laws").
     """
@@ -101,7 +102,7 @@ class PlanOptions:
     human_blend: tuple[float, float, float] = (0.0, 0.0, 0.0)
     human_blend_ramp: float = 0.3
     human_blend_swing_only: bool = False
-    human_blend_swing_ramp: float = 0.1
+    human_blend_swing_ramp: float | tuple[float, float] = 0.1
 
     def __post_init__(self) -> None:
         if len(self.human_blend) != 3 or not all(0.0 <= w <= 1.0 for w in self.human_blend):
@@ -111,6 +112,12 @@ class PlanOptions:
             )
         if self.human_blend_ramp <= 0.0:
             raise PatternError(f"human_blend_ramp must be > 0 s, got {self.human_blend_ramp!r}")
+        ramps = np.atleast_1d(np.asarray(self.human_blend_swing_ramp, dtype=float))
+        if ramps.shape not in ((1,), (2,)) or not np.all(ramps > 0.0):
+            raise PatternError(
+                "human_blend_swing_ramp must be > 0 s, or a pair (after the lift-off, before "
+                f"the touchdown) of them, got {self.human_blend_swing_ramp!r}"
+            )
 
 
 @dataclass
@@ -439,13 +446,17 @@ def _blend_from(
 
 #: The walk's options (robian16's gait_player and zmp_controller, `robian gait export`):
 #: the swinging legs copy the human hip and knee laws over the established cycles, ramped
-#: in over 0.2 s after each lift-off and out before each touchdown. Measured on the default
-#: walk (docs/architecture.md, "Legs closer to the human laws"): hip r 0.85 -> 0.94, knee r
-#: 0.52 -> 0.88, still standing, ZMP >= 10 mm inside the soles 95 -> 97 % of the cycles; a
-#: shorter ramp is more human and less balanced (0.15 s: a 30 kg body falls), a blend of the
-#: stance legs falls.
+#: in over 0.15 s after each lift-off and out over 0.18 s before each touchdown, and the
+#: legs straighten to 6.5 deg (knee_min) where the plan lets them, so the pelvis rides higher
+#: and the trailing hip extends further. Measured on the default walk (docs/architecture.md,
+#: "Legs closer to the human laws"): hip r 0.85 -> 0.95, knee r 0.52 -> 0.90, still standing,
+#: ZMP >= 10 mm inside the soles 95 -> 96 % of the cycles. The touchdown ramp sets the hip
+#: and the balance: 0.16 s and shorter, a 30 kg body falls; a blend of the stance legs falls.
 WALK_OPTIONS = PlanOptions(
-    human_blend=(1.0, 1.0, 0.0), human_blend_swing_only=True, human_blend_swing_ramp=0.2
+    knee_min=math.radians(6.5),
+    human_blend=(1.0, 1.0, 0.0),
+    human_blend_swing_only=True,
+    human_blend_swing_ramp=(0.15, 0.18),
 )
 
 
@@ -462,7 +473,7 @@ def blend_human(
     weights: tuple[float, float, float],
     ramp_s: float,
     swing: dict[str, np.ndarray] | None = None,
-    swing_ramp_s: float = 0.1,
+    swing_ramp_s: float | tuple[float, float] = 0.1,
 ) -> np.ndarray:
     """q (N, 12) [rad] on the plan grid t (N,) [s] with each leg's sagittal joints moved
     toward the human laws: q + w s(t) (q_human - q), w per joint (hip, knee, ankle pitch,
@@ -496,19 +507,24 @@ def blend_human(
     return q
 
 
-def _swing_window(t: np.ndarray, swing: np.ndarray, ramp_s: float) -> np.ndarray:
+def _swing_window(
+    t: np.ndarray, swing: np.ndarray, ramp_s: float | tuple[float, float]
+) -> np.ndarray:
     """(N,) 1 inside each swing (swing: (N,) bool) at least ramp_s [s] from its lift-off
-    and touchdown, smoothstep ramps from 0 at both ends, 0 in stance: the foot leaves and
-    lands where the plan puts it."""
+    and touchdown (a pair: (after the lift-off, before the touchdown) [s]), smoothstep
+    ramps from 0 at both ends, 0 in stance: the foot leaves and lands where the plan puts
+    it."""
+    r_in, r_out = (ramp_s, ramp_s) if np.isscalar(ramp_s) else ramp_s
     out = np.zeros_like(t)
     d = np.diff(np.concatenate([[0], swing.astype(int), [0]]))
     for a, b in zip(np.where(d == 1)[0], np.where(d == -1)[0], strict=True):
         ta, tb = t[a], t[b - 1]
-        r = min(ramp_s, 0.5 * (tb - ta))
-        if r <= 0:
+        half = 0.5 * (tb - ta)
+        ri, ro = min(r_in, half), min(r_out, half)
+        if ri <= 0 or ro <= 0:
             continue
         tt = t[a:b]
-        out[a:b] = smoothstep((tt - ta) / r) * smoothstep((tb - tt) / r)
+        out[a:b] = smoothstep((tt - ta) / ri) * smoothstep((tb - tt) / ro)
     return out
 
 
