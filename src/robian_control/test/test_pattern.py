@@ -434,3 +434,27 @@ def test_human_blend_moves_only_the_sagittal_joints_it_is_given(gait, pattern):
             assert abs(q[k, knee] - human) > math.radians(1.0)  # the blend did something
     with pytest.raises(PatternError, match=r"\[0, 1\], got \(1\.5"):
         PlanOptions(human_blend=(1.5, 0.0, 0.0))
+
+
+def test_swing_window_ramps_in_and_out_over_their_own_times():
+    """human_blend_swing_ramp as a pair (after the lift-off, before the touchdown): each
+    ramp spans its own time from 0 to 1, 1 between them, 0 in stance; one value is both;
+    a ramp <= 0 is refused with its value."""
+    from robian_control.pattern.retarget import _swing_window
+
+    dt = 0.005
+    t = np.round(np.arange(0.0, 1.0 + dt / 2, dt), 9)
+    swing = (t >= 0.2) & (t <= 0.7)  # lift-off at 0.2 s, touchdown at 0.7 s
+    w = _swing_window(t, swing, (0.1, 0.2))
+    assert np.all(w[~swing] == 0.0)
+    rising = w[(t > 0.2) & (t < 0.3)]
+    falling = w[(t > 0.5) & (t < 0.7)]
+    assert np.all(np.diff(rising) > 0) and np.all(np.diff(falling) < 0)
+    assert np.all(rising < 1.0) and np.all(falling < 1.0)
+    assert np.allclose(w[(t >= 0.3) & (t <= 0.5)], 1.0)
+    # the same ramp both ways is the scalar's
+    assert np.array_equal(_swing_window(t, swing, (0.1, 0.1)), _swing_window(t, swing, 0.1))
+    with pytest.raises(
+        PatternError, match=r"human_blend_swing_ramp must be > 0 s.*\(0\.1, 0\.0\)"
+    ):
+        PlanOptions(human_blend_swing_ramp=(0.1, 0.0))
