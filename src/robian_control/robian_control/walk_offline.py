@@ -85,7 +85,8 @@ def run_offline_walk(
     dt = 1.0 / contract.CONTROL_RATE_HZ
     t_end = float(load_gait(gait_source).duration) if duration is None else float(duration)
     n = int(round(t_end / dt))
-    outline = sole_outline()
+    # the sole of the body that walks (params), not the shipped body's
+    outline = sole_outline("robian16", params)
     lp = LowPass(ZMP_CUTOFF_HZ, dt)
     margins: list[float] = []
     vel: list[tuple[float, float]] = []

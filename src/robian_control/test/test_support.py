@@ -17,6 +17,7 @@ from robian_control.support import (
     zmp_margin,
 )
 from robian_control.zmp import FootWrench, LowPass
+from robian_sim.params import load_params, with_overrides
 
 #: A known square: 0.2 m sides, corners at (0, 0) and (0.2, 0.2), CCW.
 SQUARE = np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.2], [0.0, 0.2]])
@@ -62,6 +63,21 @@ def test_the_sole_outline_is_the_walking_models_foot():
     assert np.ptp(human[:, 0]) == pytest.approx(np.ptp(robot[:, 0]))  # the same foot length
     with pytest.raises(ValueError, match="'robian17'.*robian16, human25"):
         sole_outline("robian17")
+
+
+def test_the_sole_outline_is_the_foot_of_the_body_of_the_parameter_file():
+    # the paper's adult (1.78 m) against the shipped 1.10 m body: human25's foot is
+    # 0.055 H wide, robian16's sole plate width_ratio x the foot's length, both longer
+    adult = with_overrides(load_params(), body={"mass": 75.0, "height": 1.78})
+    small = {k: sole_outline(k) for k in ("robian16", "human25")}
+    big = {k: sole_outline(k, adult) for k in ("robian16", "human25")}
+    assert np.ptp(big["human25"][:, 1]) == pytest.approx(0.055 * 1.78, abs=1e-9)
+    ratio = adult["robot_foot"]["width_ratio"]
+    assert np.ptp(big["robian16"][:, 1]) == pytest.approx(ratio * np.ptp(big["robian16"][:, 0]))
+    for k in small:  # the foot grows with the body: length and width
+        assert np.ptp(big[k][:, 0]) > np.ptp(small[k][:, 0])
+        assert np.ptp(big[k][:, 1]) > np.ptp(small[k][:, 1])
+    np.testing.assert_array_equal(sole_outline("human25", load_params()), small["human25"])
 
 
 def _flat(x, y, fz, cop=(0.0, 0.0)):
