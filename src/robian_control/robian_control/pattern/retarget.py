@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+from scipy import sparse
 from scipy.interpolate import BSpline, CubicSpline, make_lsq_spline
 from scipy.optimize import linprog
 
@@ -354,11 +355,16 @@ def _pelvis_height(
     inner = np.linspace(0.0, t_end, nk + 1)
     knots = np.r_[[0.0] * 3, inner, [t_end] * 3]
     nb = len(knots) - 4
-    basis = BSpline.design_matrix(np.clip(t, 0.0, t_end), knots, 3).toarray()
-    coef_eye = np.eye(nb)
-    dd = np.column_stack([BSpline(knots, coef_eye[j], 3).derivative(2)(t) for j in range(nb)])
+    # Sparse, as HiGHS takes them: dense, the three (n, nb) blocks grow with the square of
+    # the walk's length (100 cycles: 24,921 samples x 2,495 basis functions, 1.5 GB for
+    # A_ub alone; 300 cycles, 13 GB, got the planner killed). The same non-zeros as the
+    # dense matrices had, so HiGHS gets the same problem, bit for bit.
+    basis = BSpline.design_matrix(np.clip(t, 0.0, t_end), knots, 3).tocsc()
+    basis.eliminate_zeros()
+    basis.sort_indices()
+    dd = _second_derivative_matrix(t, knots)
     ub = bound - 1e-4
-    a_ub = np.vstack([basis, dd, -dd])
+    a_ub = sparse.vstack([basis, dd, -dd], format="csc")
     b_ub = np.r_[ub, np.full(n, opts.height_acc), np.full(n, opts.height_acc)]
     eq = np.zeros((4, nb))
     eq[0, 0], eq[0, 1] = 1, -1
@@ -366,7 +372,7 @@ def _pelvis_height(
     eq[2, -1], eq[2, -2] = 1, -1
     eq[3, -2], eq[3, -3] = 1, -1
     res = linprog(
-        -basis.sum(axis=0),
+        -_column_sums(basis),
         A_ub=a_ub,
         b_ub=b_ub,
         A_eq=eq,
@@ -379,7 +385,47 @@ def _pelvis_height(
             f"no pelvis height curve stays under the legs' reach with |z''| <= "
             f"{opts.height_acc} m/s^2: {res.message}"
         )
-    return basis @ res.x
+    return _rows_times(basis.tocsr(), res.x)
+
+
+def _second_derivative_matrix(t: np.ndarray, knots: np.ndarray, k: int = 3) -> sparse.csc_array:
+    """(len(t), nb) sparse matrix of the second derivative [1/s^2] of each B-spline basis
+    function of knots (degree k) at the times t [s]: each evaluated on its support only
+    (knots[j] .. knots[j + k + 1]), where the dense evaluation had its non-zeros."""
+    nb = len(knots) - k - 1
+    rows, cols, vals = [], [], []
+    for j in range(nb):
+        lo, hi = np.searchsorted(t, (knots[j], knots[j + k + 1]), side="left")
+        hi = min(len(t), hi + 1)  # the support's closed right end
+        coef = np.zeros(nb)
+        coef[j] = 1.0
+        v = BSpline(knots, coef, k).derivative(2)(t[lo:hi])
+        keep = v != 0.0
+        rows.append(np.arange(lo, hi)[keep])
+        cols.append(np.full(int(keep.sum()), j))
+        vals.append(v[keep])
+    m = sparse.csc_array(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(len(t), nb),
+    )
+    m.sort_indices()
+    return m
+
+
+def _column_sums(m: sparse.csc_array) -> np.ndarray:
+    """Each column's sum, its entries added in row order from 0 (what numpy's sum over
+    axis 0 of the dense matrix does: adding its zeros changes no bit)."""
+    out = np.zeros(m.shape[1])
+    for j in range(m.shape[1]):
+        col = m.data[m.indptr[j] : m.indptr[j + 1]]
+        out[j] = np.cumsum(col)[-1] if len(col) else 0.0
+    return out
+
+
+def _rows_times(m: sparse.csr_array, x: np.ndarray, rows: int = 4096) -> np.ndarray:
+    """m @ x through dense blocks of rows: the dense product's own arithmetic (BLAS),
+    without the whole dense matrix in memory."""
+    return np.concatenate([m[i : i + rows].toarray() @ x for i in range(0, m.shape[0], rows)])
 
 
 def _smooth(t: np.ndarray, y: np.ndarray, knot: float) -> np.ndarray:
