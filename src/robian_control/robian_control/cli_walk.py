@@ -39,6 +39,7 @@ from robian_control.walk_graph import (
     SCENARIO_MODELS,
     WalkGraph,
     declare_from_args,
+    start_timeout_s,
 )
 from robian_control.walk_params import (
     HEIGHT_RANGE_M,
@@ -713,10 +714,17 @@ ROBOT_STALL_S = 60.0
 ROBOT_FIRST_STATE_S = 120.0
 
 
-def robot_hang(progress: Progress, started: float, now: float | None = None) -> str:
+def robot_hang(
+    progress: Progress,
+    started: float,
+    now: float | None = None,
+    first_state_s: float = ROBOT_FIRST_STATE_S,
+) -> str:
     """Why the robot process, still running, counts as hung ("" while it does not).
 
-    started, now: monotonic times [s] of the graph's start and of now (default: now).
+    started, now: monotonic times [s] of the graph's start and of now (default: now);
+    first_state_s: the longest wait for the first /joint_states [s] (a long walk's
+    controllers plan longer: first_state_timeout_s).
     """
     now = time.monotonic() if now is None else now
     if progress.final_state_wall is not None:
@@ -726,12 +734,19 @@ def robot_hang(progress: Progress, started: float, now: float | None = None) -> 
             )
         return ""
     if progress.last_state_wall is None:
-        if now - started > ROBOT_FIRST_STATE_S:
-            return f"published no /joint_states in {ROBOT_FIRST_STATE_S:g} s"
+        if now - started > first_state_s:
+            return f"published no /joint_states in {first_state_s:g} s"
         return ""
     if now - progress.last_state_wall > ROBOT_STALL_S:
         return f"published no /joint_states for {ROBOT_STALL_S:g} s"
     return ""
+
+
+def first_state_timeout_s(cycles: int = CYCLES) -> float:
+    """How long [s wall] robian walk waits for a simulated robot's first /joint_states:
+    ROBOT_FIRST_STATE_S, longer by what sim_node's start_timeout grows for a walk of more
+    cycles than the paper's (walk_graph.start_timeout_s)."""
+    return ROBOT_FIRST_STATE_S + start_timeout_s(cycles) - start_timeout_s(CYCLES)
 
 
 def _last_error(proc: NodeProcess) -> str:
@@ -825,7 +840,8 @@ def wait_for_robot(
                 err = _last_error(proc)
                 reason = f"{proc.name} aborted the run ({how})" + (f": {err}" if err else "")
             return ended(RunState("aborted", reason, proc.name, how, t, args.clock), status)
-        hang = robot_hang(progress, start) if proc is not None else ""
+        first = first_state_timeout_s(getattr(args, "cycles", CYCLES))
+        hang = robot_hang(progress, start, first_state_s=first) if proc is not None else ""
         if hang:
             print(f"robian walk: {proc.name} {hang}: stopping it", file=sys.stderr, flush=True)
             how = describe_exit(proc.stop())

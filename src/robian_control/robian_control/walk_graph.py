@@ -71,6 +71,19 @@ RECORDER = "recorder"
 #: robian walk's own listener (cli_walk.Progress) on /joint_states: counted so that it
 #: never stands in for the recorder when sim_node counts its subscribers.
 LISTENER_TOPICS = (c.JOINT_STATES,)
+#: sim_node's wait for the graph before tick 0 [s] (its start_timeout default), and what
+#: each established cycle past the paper's two adds to it: gait_player and zmp_controller
+#: plan the whole walk's pattern before their first command, about 0.6 s per cycle in one
+#: process (100 cycles: 62 s), both at once on a loaded 2-core machine.
+START_TIMEOUT_S = 30.0
+PLAN_S_PER_CYCLE = 3.0
+
+
+def start_timeout_s(cycles: int = CYCLES) -> float:
+    """sim_node's start_timeout [s] for a walk of `cycles` established cycles: the default
+    START_TIMEOUT_S, with PLAN_S_PER_CYCLE for each cycle past the paper's CYCLES (the
+    controllers' planning grows with the walk; a 100-cycle walk outgrew the default)."""
+    return START_TIMEOUT_S + PLAN_S_PER_CYCLE * max(0, check_cycles(cycles) - CYCLES)
 
 
 def lockstep_commands(model: str) -> tuple[Topic, ...]:
@@ -304,6 +317,8 @@ def declare_walk(
             **body,
             **schedule,
         }
+        if schedule:  # another length of walk: its controllers' planning before tick 0
+            sim_params["start_timeout"] = start_timeout_s(cycles)
         if duration:
             sim_params["duration"] = float(duration)
         if lockstep_timeout:

@@ -19,7 +19,12 @@ from robian_control.pattern.retarget import params_from_gait
 from robian_control.study import StudyRow, latin_hypercube, varied_many
 from robian_control.study_map import draw_stability_map, friction_bands, varies_body
 from robian_control.study_trace import SoleTrace, walk_figures
-from robian_control.walk_graph import declare_walk
+from robian_control.walk_graph import (
+    PLAN_S_PER_CYCLE,
+    START_TIMEOUT_S,
+    declare_walk,
+    start_timeout_s,
+)
 from robian_control.walk_params import body_params, keep_with_bag, write_params
 from robian_msgs_py.cli.common import UsageError
 from robian_msgs_py.decoded import read_decoded
@@ -113,6 +118,24 @@ def test_the_declaration_gives_every_model_and_gait_reader_the_same_body_and_sch
     assert ext.parameters("torso_wrench")["cycles"] == 3
     with pytest.raises(ValueError, match=r"cycles = 0 is outside the allowed range \[1, 1000\]"):
         declare_walk(cycles=0)
+
+
+def test_a_longer_walk_gives_its_controllers_time_to_plan_before_tick_0():
+    # gait_player and zmp_controller plan the whole walk before their first command: sim_node
+    # waits the longer for it, and robian walk for sim_node's first state (the default graph
+    # keeps sim_node's own 30 s: no parameter)
+    assert "start_timeout" not in declare_walk().parameters("sim_node")
+    long = declare_walk(cycles=100).parameters("sim_node")
+    assert long["start_timeout"] == start_timeout_s(100) == START_TIMEOUT_S + 98 * PLAN_S_PER_CYCLE
+    assert start_timeout_s(1) == START_TIMEOUT_S
+    assert cli_walk.first_state_timeout_s() == cli_walk.ROBOT_FIRST_STATE_S
+    first = cli_walk.first_state_timeout_s(100)
+    assert first == cli_walk.ROBOT_FIRST_STATE_S + 98 * PLAN_S_PER_CYCLE
+    p = cli_walk.Progress(0.0)  # not started: no state heard yet
+    assert cli_walk.robot_hang(p, started=0.0, now=first - 1.0, first_state_s=first) == ""
+    assert "no /joint_states" in cli_walk.robot_hang(p, 0.0, now=first + 1.0, first_state_s=first)
+    with pytest.raises(ValueError, match=r"cycles = 0 is outside the allowed range"):
+        start_timeout_s(0)
 
 
 def test_cycles_lengthen_the_cycles_stage_only_and_the_pattern_steps_twice_per_cycle():
