@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -17,6 +18,7 @@ from robian_control.support import (
     zmp_margin,
 )
 from robian_control.zmp import FootWrench, LowPass
+from robian_sim.models import build_model
 from robian_sim.params import load_params, with_overrides
 
 #: A known square: 0.2 m sides, corners at (0, 0) and (0.2, 0.2), CCW.
@@ -78,6 +80,26 @@ def test_the_sole_outline_is_the_foot_of_the_body_of_the_parameter_file():
         assert np.ptp(big[k][:, 0]) > np.ptp(small[k][:, 0])
         assert np.ptp(big[k][:, 1]) > np.ptp(small[k][:, 1])
     np.testing.assert_array_equal(sole_outline("human25", load_params()), small["human25"])
+
+
+@pytest.mark.parametrize("kind", ["robian16", "human25"])
+@pytest.mark.parametrize("body", [None, {"mass": 75.0, "height": 1.78}])
+def test_the_sole_outline_is_where_the_built_models_contact_spheres_touch(kind, body):
+    # the outline the margin is scored against is the edge of the simulated sole: laterally
+    # the outermost contact spheres' edges (centre + radius), lengthwise around them all
+    params = None if body is None else with_overrides(load_params(), body=body)
+    model = build_model(kind, params=params)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    site = model.site("left_foot_sole").id
+    rot, pos = data.site_xmat[site].reshape(3, 3), data.site_xpos[site]
+    spheres = [g for g in range(model.ngeom) if model.geom(g).name.startswith("left_contact_")]
+    assert len(spheres) >= 12
+    local = np.array([rot.T @ (data.geom_xpos[g] - pos) for g in spheres])
+    radius = model.geom_size[spheres, 0]
+    outline = sole_outline(kind, params)
+    assert np.max(np.abs(local[:, 1]) + radius) == pytest.approx(outline[0, 1], abs=1e-6)
+    assert np.all(np.abs(local[:, 0]) + radius <= outline[0, 0] + 1e-9)
 
 
 def _flat(x, y, fz, cop=(0.0, 0.0)):
