@@ -212,7 +212,8 @@ def esr_toe_stiffness(body_mass: float, height: float, hinge: float = ESR_HINGE)
     [m] with the hinge at hinge [-, of the foot's length from the heel]: the adult's
     forefoot keel stiffness ESR_FOREFOOT_STIFFNESS_ADULT [N/m] scaled by mass / foot length,
     times the squared lever [m] from the hinge to ESR_FOREFOOT_LOAD."""
-    from robian_sim.models.geometry import body_dims  # the models import this module
+    # robian_sim.models (its builder) imports this module: at the top it would be a cycle
+    from robian_sim.models.geometry import body_dims  # lazy: an import cycle otherwise
 
     lf = body_dims(height).foot_length
     lf_adult = body_dims(ESR_ADULT_HEIGHT).foot_length
