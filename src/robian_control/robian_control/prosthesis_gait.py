@@ -3,7 +3,8 @@
 Plain arrays in, figures out (evaluation.summarize feeds it from the bag). Per side, over its
 complete stances (the load spans of one footprint, together at least MIN_STANCE_S, that
 start and end inside the record: the initial and final double stances are no gait
-stances): the mean stance time, the mean per-stance peak of the vertical ground reaction
+stances; a foot is in swing only once it has been unloaded for MIN_SWING_S): the mean
+stance time, the mean per-stance peak of the vertical ground reaction
 (in body weights, over GRF_MEAN_S: the loading peak, not the landing's impact; the impact
 peak, the largest sample, beside it), the mean step length (at each touchdown of the side,
 how far its sole lands ahead of the other one's), the ankle pitch range over the gait, and
@@ -27,6 +28,15 @@ import numpy as np
 #: evaluation.STANCE_LOAD_FRACTION's use) for at least MIN_STANCE_SAMPLES samples.
 STANCE_LOAD_FRACTION = 0.05
 MIN_STANCE_SAMPLES = 6
+#: A stance ends only when the foot stays unloaded for at least this long [s]: a shorter dip
+#: of the load under the threshold (a heel-to-forefoot roll-over, a chattering sole while
+#: the other foot lands) is part of the stance, not a swing and a new stance. This is the
+#: force-plate gait-event detection of a load threshold with a minimum duration (a time
+#: hysteresis): e.g. pressR's pr_calc_gait_cycles (20 N threshold, minimum swing 100 ms,
+#: minimum stance 200 ms, https://cttir.github.io/pressR/reference/pr_calc_gait_cycles.html).
+#: human25's and robian16's swings last 0.3-0.45 s, their dips at most 70 ms (human25's
+#: intact walk: 64 and 68 ms dips where its sole slid 2.6 cm back, then a 296 ms swing).
+MIN_SWING_S = 0.1
 #: A gait stance lasts at least this long [s] (about 0.6 s at the paper's 1 s cycle): the
 #: few-tick touches of a foot that bounces or chatters before a fall are no stances.
 MIN_STANCE_S = 0.1
@@ -66,16 +76,32 @@ def footprints(spans: list[tuple[int, int]], x: np.ndarray) -> list[tuple[int, i
     return out
 
 
-def complete_stances(load: np.ndarray, threshold: float) -> list[tuple[int, int]]:
-    """[(k0, k1)) sample spans where load > threshold for >= MIN_STANCE_SAMPLES samples,
-    starting after the first sample and ending before the last (complete stances only)."""
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[(k0, k1)) spans of equal values of the boolean array mask, in order."""
+    cuts = [0, *(np.flatnonzero(np.diff(mask.astype(np.int8))) + 1).tolist(), len(mask)]
+    return [(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+
+
+def complete_stances(
+    load: np.ndarray, threshold: float, min_swing_samples: int = 0
+) -> list[tuple[int, int]]:
+    """[(k0, k1)) sample spans where load > threshold, starting after the first sample and
+    ending before the last (complete stances only). Loaded runs shorter than
+    MIN_STANCE_SAMPLES (touches) are first dropped, then unloaded runs between two loaded
+    ones shorter than min_swing_samples (dips, not swings) are bridged: a stance ends only
+    after the foot has been unloaded for min_swing_samples samples (0: at once)."""
+    if min_swing_samples < 0:
+        raise ValueError(f"min_swing_samples {min_swing_samples} must be >= 0")
     loaded = np.asarray(load, dtype=float) > threshold
-    edges = np.flatnonzero(np.diff(loaded.astype(np.int8)))
-    spans = []
-    for k0, k1 in zip(edges[:-1], edges[1:], strict=False):
-        if loaded[k0 + 1] and k1 + 1 - (k0 + 1) >= MIN_STANCE_SAMPLES:
-            spans.append((int(k0) + 1, int(k1) + 1))
-    return spans
+    n = len(loaded)
+    for k0, k1 in _runs(loaded):
+        if loaded[k0] and k1 - k0 < MIN_STANCE_SAMPLES:
+            loaded[k0:k1] = False
+    for k0, k1 in _runs(loaded):
+        # only a dip between two loaded runs: the record's unloaded ends are no swing's
+        if not loaded[k0] and 0 < k0 and k1 < n and k1 - k0 < min_swing_samples:
+            loaded[k0:k1] = True
+    return [(k0, k1) for k0, k1 in _runs(loaded) if loaded[k0] and 0 < k0 and k1 < n]
 
 
 @dataclass
@@ -117,11 +143,9 @@ def side_gait(
         raise ValueError(f"body weight {weight} N must be > 0")
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
-    spans = [
-        (k0, k1)
-        for k0, k1 in footprints(complete_stances(fz, STANCE_LOAD_FRACTION * weight), x)
-        if t[k1 - 1] - t[k0] >= MIN_STANCE_S
-    ]
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    loads = complete_stances(fz, STANCE_LOAD_FRACTION * weight, int(round(MIN_SWING_S / dt)))
+    spans = [(k0, k1) for k0, k1 in footprints(loads, x) if t[k1 - 1] - t[k0] >= MIN_STANCE_S]
     nan = float("nan")
     if not spans:
         return SideGait(0, nan, nan, nan, nan, nan, nan, nan)
@@ -133,7 +157,7 @@ def side_gait(
         works.append(float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t[k0:k1]))))
         peaks.append(float(power[k0:k1].max()))
     fz = np.asarray(fz, dtype=float)
-    window = max(1, int(round(GRF_MEAN_S / float(np.median(np.diff(t))))))
+    window = max(1, int(round(GRF_MEAN_S / dt)))
 
     def loading_peak(k0: int, k1: int) -> float:
         f = fz[k0:k1]

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from robian_control.prosthesis_gait import (
+    FOOTPRINT_M,
+    MIN_SWING_S,
     complete_stances,
     fall_direction,
     footprints,
@@ -131,3 +133,68 @@ def test_the_grf_peak_is_the_loading_peak_not_a_one_tick_impact():
         peaks.append(g.grf_peak_bw)
     assert peaks[0] == pytest.approx(1.3, abs=0.01)  # the half-sine's top and its offset
     assert peaks[1] == pytest.approx(peaks[0], rel=1e-9)
+
+
+def _stance_trace(gaps: list[tuple[float, float, float]], t_end: float = 4.0):
+    """A foot's vertical load [N] and sole x [m] at RATE: loaded (0.8 BW) from 0.5 s to 3.0 s
+    but over gaps [(start [s], length [s], sole x after it [m])], unloaded around that."""
+    t = np.arange(0.0, t_end, 1.0 / RATE)
+    fz = np.where((t >= 0.5) & (t < 3.0), 0.8 * WEIGHT, 0.0)
+    x = np.zeros_like(t)
+    for start, length, x_after in gaps:
+        fz[(t >= start) & (t < start + length)] = 0.0
+        x[t >= start + length] = x_after
+    return t, fz, x
+
+
+def _stances(t: np.ndarray, fz: np.ndarray, x: np.ndarray):
+    g = side_gait(t, fz, x, np.zeros_like(t), t, t, t, WEIGHT)
+    return g.stances, g.stance_time_s
+
+
+def test_a_dip_shorter_than_the_minimum_swing_does_not_split_a_stance():
+    """human25's intact launching: the load dips under 5 % BW for 64 ms while the sole
+    slides 2.6 cm (more than FOOTPRINT_M): one stance, not two."""
+    assert 0.064 < MIN_SWING_S and FOOTPRINT_M < 0.026
+    t, fz, x = _stance_trace([(1.5, 0.064, -0.026)])
+    n, stance = _stances(t, fz, x)
+    assert n == 1
+    assert stance == pytest.approx(2.5, abs=2.5 / RATE)  # the dip is inside the stance
+    # two dips and a short touch between them: still one stance
+    t, fz, x = _stance_trace([(1.2, 0.05, 0.03), (1.3, 0.04, 0.06)])
+    fz[(t >= 1.27) & (t < 1.274)] = 0.8 * WEIGHT
+    assert _stances(t, fz, x)[0] == 1
+
+
+def test_a_real_swing_splits_stances():
+    """An unload at least MIN_SWING_S long with the foot landing elsewhere is a swing: a
+    stance ends and a new one starts, however short the swing is past the minimum."""
+    for swing_s in (MIN_SWING_S + 0.004, 0.35):
+        t, fz, x = _stance_trace([(1.5, swing_s, 0.3)])
+        n, stance = _stances(t, fz, x)
+        assert n == 2
+        assert stance == pytest.approx((2.5 - swing_s) / 2, abs=2.5 / RATE)
+
+
+def test_the_minimum_swing_applies_to_the_record_s_ends_as_stances():
+    """A dip in the initial double stance (loaded from the first sample) does not make what
+    follows a complete stance, and no unloaded end of the record is bridged."""
+    t = np.arange(0.0, 3.0, 1.0 / RATE)
+    fz = np.where(t < 1.0, WEIGHT, 0.0)  # initial double stance until 1.0 s
+    fz[(t >= 0.6) & (t < 0.65)] = 0.0  # a 50 ms dip in it
+    fz[(t >= 1.5) & (t < 2.2)] = WEIGHT  # one gait stance, a step ahead
+    assert _stances(t, fz, np.where(t >= 1.2, 0.3, 0.0))[0] == 1
+    load = np.array([0] * 3 + [1] * 10 + [0] * 3)
+    assert complete_stances(load, 0.5, min_swing_samples=5) == [(3, 13)]
+    with pytest.raises(ValueError, match="min_swing_samples -1"):
+        complete_stances(load, 0.5, min_swing_samples=-1)
+
+
+def test_a_landing_bounce_is_bridged_by_the_minimum_swing_as_by_the_footprint():
+    """The landing bounce of test_a_landing_bounce_does_not_split_a_stance at 500 Hz: its
+    3-sample unload is shorter than MIN_SWING_S, one stance either way."""
+    load = np.array([0] * 3 + [1] * 10 + [0] * 3 + [1] * 30 + [0] * 60 + [1] * 20 + [0] * 5)
+    assert complete_stances(load, 0.5, min_swing_samples=round(MIN_SWING_S * RATE)) == [
+        (3, 46),
+        (106, 126),
+    ]
