@@ -64,7 +64,7 @@ def symmetry_index(prosthetic: float, sound: float) -> float | None:
 
 
 def footprints(spans: list[tuple[int, int]], x: np.ndarray) -> list[tuple[int, int]]:
-    """spans (from complete_stances) merged into stances: consecutive spans whose sole
+    """spans (from load_spans) merged into stances: consecutive spans whose sole
     positions x [m] at their starts differ by less than FOOTPRINT_M are one stance, from the
     first one's start to the last one's end."""
     out: list[tuple[int, int]] = []
@@ -82,14 +82,14 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
 
 
-def complete_stances(
+def load_spans(
     load: np.ndarray, threshold: float, min_swing_samples: int = 0
 ) -> list[tuple[int, int]]:
-    """[(k0, k1)) sample spans where load > threshold, starting after the first sample and
-    ending before the last (complete stances only). Loaded runs shorter than
-    MIN_STANCE_SAMPLES (touches) are first dropped, then unloaded runs between two loaded
-    ones shorter than min_swing_samples (dips, not swings) are bridged: a stance ends only
-    after the foot has been unloaded for min_swing_samples samples (0: at once)."""
+    """[(k0, k1)) sample spans where load > threshold, those at the record's ends included.
+    Loaded runs shorter than MIN_STANCE_SAMPLES (touches) are first dropped, then unloaded
+    runs between two loaded ones shorter than min_swing_samples (dips, not swings) are
+    bridged: a stance ends only after the foot has been unloaded for min_swing_samples
+    samples (0: at once)."""
     if min_swing_samples < 0:
         raise ValueError(f"min_swing_samples {min_swing_samples} must be >= 0")
     loaded = np.asarray(load, dtype=float) > threshold
@@ -101,7 +101,18 @@ def complete_stances(
         # only a dip between two loaded runs: the record's unloaded ends are no swing's
         if not loaded[k0] and 0 < k0 and k1 < n and k1 - k0 < min_swing_samples:
             loaded[k0:k1] = True
-    return [(k0, k1) for k0, k1 in _runs(loaded) if loaded[k0] and 0 < k0 and k1 < n]
+    return [(k0, k1) for k0, k1 in _runs(loaded) if loaded[k0]]
+
+
+def complete_stances(
+    load: np.ndarray, threshold: float, min_swing_samples: int = 0
+) -> list[tuple[int, int]]:
+    """load_spans' spans that start after the first sample and end before the last
+    (complete stances only)."""
+    n = len(load)
+    return [
+        (k0, k1) for k0, k1 in load_spans(load, threshold, min_swing_samples) if 0 < k0 < k1 < n
+    ]
 
 
 @dataclass
@@ -144,8 +155,14 @@ def side_gait(
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    loads = complete_stances(fz, STANCE_LOAD_FRACTION * weight, int(round(MIN_SWING_S / dt)))
-    spans = [(k0, k1) for k0, k1 in footprints(loads, x) if t[k1 - 1] - t[k0] >= MIN_STANCE_S]
+    loads = load_spans(fz, STANCE_LOAD_FRACTION * weight, int(round(MIN_SWING_S / dt)))
+    # footprints first, completeness after: a foot that lands, lifts and sets down again on
+    # its footprint to stand until the record's end is in the final double stance
+    spans = [
+        (k0, k1)
+        for k0, k1 in footprints(loads, x)
+        if 0 < k0 < k1 < len(t) and t[k1 - 1] - t[k0] >= MIN_STANCE_S
+    ]
     nan = float("nan")
     if not spans:
         return SideGait(0, nan, nan, nan, nan, nan, nan, nan)

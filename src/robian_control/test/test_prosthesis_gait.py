@@ -198,3 +198,22 @@ def test_a_landing_bounce_is_bridged_by_the_minimum_swing_as_by_the_footprint():
         (3, 46),
         (106, 126),
     ]
+
+
+def test_a_foot_set_down_again_on_its_last_footprint_is_in_the_final_double_stance():
+    """human25's closing step: the foot lands (0.13 s), lifts for a real swing (0.36 s) and
+    is set down again on its footprint (1.2 cm back) to stand until the record's end. One
+    footprint, loaded at the end: the final double stance, no gait stance; the gait stance
+    before it still counts."""
+    t = np.arange(0.0, 7.0, 1.0 / RATE)
+    fz = np.zeros_like(t)
+    x = np.zeros_like(t)
+    fz[(t >= 4.0) & (t < 4.9)] = WEIGHT  # a gait stance
+    fz[(t >= 5.36) & (t < 5.49)] = WEIGHT  # the closing step's first contact
+    fz[t >= 5.85] = WEIGHT  # set down again, standing to the end
+    x[t >= 5.0] = 1.058
+    x[t >= 5.6] = 1.046
+    n, stance = _stances(t, fz, x)
+    assert n == 1 and stance == pytest.approx(0.9, abs=2.5 / RATE)
+    x[t >= 5.6] = 1.3  # set down a step further on: the closing contact was a stance
+    assert _stances(t, fz, x)[0] == 2
