@@ -182,7 +182,10 @@ class Topic:
 
 CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", QOS_STREAM, "simulated time")
 JOINT_STATES = Topic(
-    "/joint_states", "sensor_msgs/msg/JointState", QOS_STREAM, "all joints: q [rad|m], qd, effort"
+    "/joint_states",
+    "sensor_msgs/msg/JointState",
+    QOS_STREAM,
+    "all joints: q [rad|m], qd, effort [N m|N] (the tick's mean)",
 )
 IMU = Topic("/imu", "sensor_msgs/msg/Imu", QOS_STREAM, "pelvis IMU (imu_link)")
 FOOT_CONTACT_LEFT = Topic(
