@@ -294,7 +294,9 @@ def test_controller_killed_in_lockstep_is_named_and_aborts_the_run(
 
 def test_sim_killed_in_real_time_controllers_hold_and_report(tmp_path, listener):
     spin_until, seen = listener
-    walk = Walk(tmp_path / "bag", *REALTIME)
+    # a fall does not end the run: under load (two suites side by side) the real-time robot
+    # fell at 2.9 s and its run ended before the controllers had answered 50 times
+    walk = Walk(tmp_path / "bag", *REALTIME, "--stop-after-fall", "-1")
     # real time does not wait for the controllers: mid-run is when all three answer
     assert spin_until(lambda: min(seen["leg"], seen["rppp"]) >= 50, 120.0), walk.text()
     walk.kill("sim_node")

@@ -29,6 +29,8 @@ from robian_msgs_py import contract as c
 from robian_msgs_py.conformance import (
     FAIL,
     PASS,
+    CheckResult,
+    ConformanceReport,
     Tolerances,
     check_robot,
     effort_limits,
@@ -58,6 +60,10 @@ def sim_node() -> str:
         return str(path / "sim_node")
 
 
+#: A stamps check's message: "TOPIC stamp spacing LOW..HIGH ms around MEDIAN ms (...)".
+STAMP_SPACING = re.compile(r"stamp spacing ([0-9.]+)\.\.([0-9.]+) ms around ([0-9.]+) ms")
+
+
 def skip_if_no_real_time(report) -> None:
     """Skip when a real-time robot failed only for want of a free core.
 
@@ -69,13 +75,44 @@ def skip_if_no_real_time(report) -> None:
     """
     slow = [r for r in report.failures if r.name.startswith("wall rate ")]
 
+    def gaps_only(r) -> bool:
+        # In real time the streams are KEEP_LAST (realtime.stream_topic): a starved checker
+        # loses the oldest samples, so its stamp spacing has gaps (seen in a clean clone
+        # beside another suite: 2.000..1806.000 ms around 2.000 ms). Wrong stamps of the
+        # robot would show in the smallest spacing too, which must still be the period.
+        m = STAMP_SPACING.search(r.message)
+        if not (r.name.startswith("stamps ") and m):
+            return False
+        low, _, period = (float(g) for g in m.groups())
+        return abs(low - period) <= 0.01 * period
+
     def timing(r) -> bool:
         fell = r.name == "robot process" and "fell at" in r.message
-        return r.name.startswith("wall rate ") or r.name == "obeys commands" or fell
+        late = r.name.startswith("wall rate ") or r.name == "obeys commands"
+        return late or fell or gaps_only(r)
 
     only_timing = all(timing(r) for r in report.failures)
     if report.clock_mode == "realtime" and slow and only_timing:
         pytest.skip(f"no free core for real time: {slow[0].message}")
+
+
+def _realtime_report(*failures: tuple[str, str]) -> ConformanceReport:
+    checks = [CheckResult(name, FAIL, message) for name, message in failures]
+    return ConformanceReport("sim_node", "robian16", False, "realtime", checks)
+
+
+def test_a_starved_checker_skips_but_wrong_stamps_fail():
+    slow = ("wall rate /clock", "/clock received at 242.2 Hz of wall time over 62.45 s")
+    gaps = (
+        "stamps /clock",
+        "/clock stamp spacing 2.000..1806.000 ms around 2.000 ms (within +/-25 % required)",
+    )
+    with pytest.raises(pytest.skip.Exception, match="no free core"):
+        skip_if_no_real_time(_realtime_report(slow, gaps))
+    # a robot stamping every other tick: its smallest spacing is not the period
+    wrong = ("stamps /clock", "/clock stamp spacing 4.000..4.000 ms around 2.000 ms (...)")
+    skip_if_no_real_time(_realtime_report(slow, wrong))  # no skip: the test would fail
+    skip_if_no_real_time(_realtime_report(gaps))  # gaps at a robot on time: no skip
 
 
 def failed(report) -> dict[str, str]:
