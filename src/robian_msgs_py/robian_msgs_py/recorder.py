@@ -123,7 +123,10 @@ class Recorder:
             # [s] wall: messages are held this long for /clock; none and no /clock
             # publisher on the graph by then: wall time
             "clock_wait": 2.0,
-            "drain_quiet": 0.3,  # [s] wall, see should_stop()
+            # [s] wall, see should_stop(): 0.3 s once closed a lockstep bag 63 ticks short of
+            # the robot's last state on a machine loaded past its cores (the robot's writers
+            # stalled longer than that after run_state done), and the tail is no counted loss
+            "drain_quiet": 1.0,
             "drain_max": 60.0,  # [s] wall
         }
         for name, value in defaults.items():
