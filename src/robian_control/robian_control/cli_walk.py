@@ -686,7 +686,10 @@ def run_sim_time(robot: str, progress: Progress) -> float:
 
 #: How long robian walk's listener must have heard no /joint_states before a dead node's
 #: sim time is read [s], and the longest it waits for that (DEATH_SETTLE_LIMIT_S).
-DEATH_SETTLE_S = 0.2
+# 0.2 s named a gait_player killed after tick 50 at 0.01 s in a clean clone run on two
+# pytest workers: the listener's thread was starved longer than that (the recorder's
+# drain_quiet is 1.0 s for the same reason)
+DEATH_SETTLE_S = 1.0
 DEATH_SETTLE_LIMIT_S = 2.0
 
 
