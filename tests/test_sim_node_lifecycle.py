@@ -1,5 +1,6 @@
-"""sim_node as a process: Ctrl-C publishes "aborted" and exits 130; a missing controller
-in lockstep aborts the run with a clear error instead of freezing."""
+"""sim_node as a process: Ctrl-C logs the sim time it stopped at, publishes "aborted" and
+exits 130; a missing controller in lockstep aborts the run with a clear error instead of
+freezing."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ import pytest
 import rclpy
 
 from robian_msgs_py import contract
+from robian_msgs_py import convert as cv
+from robian_msgs_py.launch import stopped_sim_time
 from robian_msgs_py.testing import spin_until
 
 REPO = Path(__file__).resolve().parents[1]
@@ -59,6 +62,12 @@ def test_sigint_aborts_cleanly(listener):
     assert proc.returncode == 130, out[-2000:]
     assert spin_until(node, lambda: "aborted" in seen["state"], 10.0), seen["state"]
     assert "Traceback" not in out
+    # the robot's own word on where it stopped: at or past the last state it published
+    # (real time goes on stepping between the signal and the handler; the listener may lag)
+    t_stop = stopped_sim_time(out)
+    assert t_stop is not None, out[-2000:]
+    t_last = max(cv.time_to_ns(m.header.stamp) for m in seen["js"]) * 1e-9
+    assert t_last - 1e-9 <= t_stop <= t_last + 5.0, (t_stop, t_last)
 
 
 def test_lockstep_without_controller_aborts_with_a_clear_error(listener):

@@ -73,6 +73,7 @@ from robian_msgs_py.launch import (
     find_executable,
     first_exited,
     ros_args,
+    stopped_sim_time,
 )
 from robian_msgs_py.lifecycle import EXECUTOR_ENV
 from robian_msgs_py.publishing import create_contract_publisher, publish_reliably
@@ -707,6 +708,41 @@ def settled_sim_time(robot: str, progress: Progress) -> float:
     return run_sim_time(robot, progress)
 
 
+#: How long [s] the robot may take to log where it stopped after SIGINT (sim_node says it
+#: first thing), and to exit: its flush waits up to 5 + 2 s for acknowledgements that a
+#: dead reader never sends, and SIGTERM before that would end the flush with a traceback.
+ROBOT_STOP_LINE_S = 10.0
+ROBOT_STOP_GRACE_S = 15.0
+
+
+def log_size(proc: NodeProcess) -> int:
+    """The size of proc's log now [bytes] (0 if it has none yet)."""
+    try:
+        return proc.log_path.stat().st_size
+    except OSError:
+        return 0
+
+
+def robot_stopped_time(
+    proc: NodeProcess, start: int = 0, timeout_s: float = ROBOT_STOP_LINE_S
+) -> float | None:
+    """The sim time [s] at which the robot process says it stopped (its STOPPED_AT log
+    line past byte start, sent on SIGINT), waiting up to timeout_s [s] or until it exits;
+    None if it did not say. In lockstep a dead controller stops the robot's clock at the
+    tick it left unanswered, so this is the time of death by the robot's own clock: robian
+    walk's listener, starved on a busy 2-core machine, named 0.00 s for a death at 0.10 s
+    (CI, twice) even after waiting for a second of silence."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        exited = proc.returncode is not None
+        with open(proc.log_path, "rb") as log:
+            log.seek(start)
+            t = stopped_sim_time(log.read().decode(errors="replace"))
+        if t is not None or exited or time.monotonic() > deadline:
+            return t
+        time.sleep(0.02)
+
+
 #: How long [s] the robot process may outlive the run's final state on the graph before
 #: robian walk stops it (sim_node's flush waits at most 2 x 5 s for acknowledgements).
 ROBOT_EXIT_GRACE_S = 20.0
@@ -776,17 +812,21 @@ def abort_for_dead_node(
     so the bag holds one final state and the robot stops stepping without its commands;
     "aborted" is published here when nobody has said it (a replayed or external robot).
     """
-    t = settled_sim_time(robot, progress)
+    robot_proc = procs.get("sim_node") or procs.get("robot")
+    t = None
+    if robot_proc is not None:
+        start = log_size(robot_proc)  # a log appended to: only what this stop adds
+        if robot_proc.send(signal.SIGINT):
+            t = robot_stopped_time(robot_proc, start)
+    if t is None:  # a replayed robot, or one that did not say: what the listener heard
+        t = settled_sim_time(robot, progress)
     how = describe_exit(status)
     line = f"robian walk: {name} died ({how}) at sim time {t:.2f} s: aborting the run"
     if name == "recorder":
         line += f"; the bag is not closed: `robian bag reindex {out}` recovers what it wrote"
     print(line, file=sys.stderr, flush=True)
-    robot_proc = procs.get("sim_node") or procs.get("robot")
-    if robot_proc is not None and robot_proc.returncode is None:
-        # sim_node's flush on SIGINT waits up to 2 + 2 s for acks that a dead reader never
-        # sends: SIGTERM only well after that (it would end the flush with a traceback)
-        robot_proc.stop(grace_s=15.0, signals=(signal.SIGINT, signal.SIGTERM, signal.SIGKILL))
+    if robot_proc is not None and robot_proc.wait(ROBOT_STOP_GRACE_S) is None:
+        robot_proc.stop(grace_s=5.0, signals=(signal.SIGTERM, signal.SIGKILL))
     if progress.final_state is None:
         progress.publish_run_state("aborted")
     return RunState("aborted", f"{name} died ({how})", name, how, t, args.clock)

@@ -10,6 +10,7 @@ so that the bag holds everything that was published.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import time
@@ -19,6 +20,19 @@ from pathlib import Path
 
 class LaunchError(RuntimeError):
     """A node could not be found or started."""
+
+
+#: The robot's log line when it is stopped mid-run (SIGINT, SIGTERM), with its sim time:
+#: a launcher names the time of a controller's death from the robot's own clock, which no
+#: starved listener can make early (format with t [s]).
+STOPPED_AT = "stopped at sim time {t:.6f} s"
+_STOPPED_AT = re.compile(r"stopped at sim time (\d+\.\d+) s")
+
+
+def stopped_sim_time(log_text: str) -> float | None:
+    """The sim time [s] of the last STOPPED_AT line in a robot's log text, None if none."""
+    found = _STOPPED_AT.findall(log_text)
+    return float(found[-1]) if found else None
 
 
 def executable_paths(package: str) -> list[str]:
@@ -121,6 +135,16 @@ class NodeProcess:
             return self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
             return None
+
+    def send(self, sig: int) -> bool:
+        """Send sig to the process group; False if the process has already exited."""
+        if self.proc.poll() is not None:
+            return False
+        try:
+            os.killpg(self.proc.pid, sig)
+        except ProcessLookupError:
+            return False
+        return True
 
     def stop(
         self,

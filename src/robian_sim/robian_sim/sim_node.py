@@ -30,6 +30,7 @@ from rclpy.parameter import Parameter
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
+from robian_msgs_py.launch import STOPPED_AT
 from robian_msgs_py.lifecycle import make_executor
 from robian_msgs_py.publishing import (
     PublishTimeout,
@@ -392,6 +393,9 @@ def main(args: list[str] | None = None) -> int:
         node.flush()
     except KeyboardInterrupt:
         if node is not None:
+            # first, before the flush's waits: robian walk names a dead controller's time
+            # from this line
+            node.get_logger().warn(STOPPED_AT.format(t=node.sim.time_ns * 1e-9))
             node.set_run_state("aborted")
             # a killed reader never acknowledges, so this waits in full then; "aborted" lost
             # under load is sent again at the writer's next heartbeat (Fast DDS: every 3 s),
