@@ -21,19 +21,21 @@ Log time (the bag time of each message), ``--time-source auto``:
 
 Losses are counted in real time, never silent (``--loss-check auto``, the default):
 every message is taken with its DDS message info, and a jump in its publisher's
-publication sequence number is counted as lost messages (a KEEP_LAST history
-overflow or a best-effort drop shows as a gap; a first number above 1 means messages
-went out before the recorder matched the publisher). This works per topic while it
-has a single publisher (with several, numbers interleave: the topic is reported as
-unchecked). A missing *tail* (messages never delivered at all before the bag closed)
-has no later number to reveal it. Known lossy publisher QoS (KEEP_LAST, best effort)
-is also warned about when seen on the graph. Losses are logged when they happen,
-published on /diagnostics each second once the time source is known (status "recorder",
-stamped with the last /clock on sim time, values ``received <topic>``
-and ``lost <topic>``) and stored in metadata.yaml custom_data (``robian.lost``,
-``robian.unchecked``). ``--loss-check off`` trusts the QoS (reliable KEEP_ALL cannot
-lose in DDS, the publisher blocks instead: docs/architecture.md, 'Recording') and takes messages on
-the EventsExecutor without info, which is faster.
+publication sequence number is counted as lost messages (a KEEP_LAST history overflow or
+a best-effort drop shows as a gap; a first number above 1 means messages went out before
+the recorder matched the publisher). This works per topic while it has a single
+publisher (with several, numbers interleave: the topic is reported as unchecked). A
+missing *tail* (messages never delivered at all before the bag closed) has no later
+number to reveal it: after run_state "done" the recorder waits (at most ``drain_tail``
+s) until /clock reaches the final sim time that sim_node's "done" status names, and a
+tail that never came is stored as ``robian.tail_short_s``. Known lossy publisher QoS
+(KEEP_LAST, best effort) is also warned about when seen on the graph. Losses are logged
+when they happen, published on /diagnostics each second once the time source is known
+(status "recorder", stamped with the last /clock on sim time, values ``received
+<topic>`` and ``lost <topic>``) and stored in metadata.yaml custom_data
+(``robian.lost``, ``robian.unchecked``). ``--loss-check off`` trusts the QoS (reliable
+KEEP_ALL cannot lose in DDS, the publisher blocks instead: docs/architecture.md,
+'Recording') and takes messages on the EventsExecutor without info, which is faster.
 
 The bag is closed (summary, footer, metadata.yaml) on SIGINT, SIGTERM and, unless
 disabled, when /robian/run_state says "done" or "aborted"; the node then exits 0.
@@ -74,6 +76,31 @@ def cdr_string(data: bytes) -> str:
     fmt = "<I" if data[1] in (1, 3) else ">I"
     (n,) = struct.unpack_from(fmt, data, 4)
     return data[8 : 8 + max(0, n - 1)].decode("utf-8", "replace")
+
+
+def sim_node_status(data: bytes) -> tuple[bool, int | None]:
+    """From a serialized /diagnostics DiagnosticArray: whether it holds a status of
+    sim_node, and the run's final sim time [ns] when that status says "done" (its
+    sim_time_s is the last tick's), else None. The statuses come at 1-2 Hz per node, so
+    decoding them costs nothing."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    try:
+        msg = deserialize_message(data, DiagnosticArray)
+    except Exception:  # noqa: BLE001 - a malformed status is no status
+        return False, None
+    for status in msg.status:
+        if status.name != "sim_node":
+            continue
+        if status.message != "done":
+            return True, None
+        values = {kv.key: kv.value for kv in status.values}
+        try:
+            return True, round(float(values["sim_time_s"]) * 1e9)
+        except (KeyError, ValueError):
+            return True, None
+    return False, None
 
 
 @dataclass
@@ -128,6 +155,9 @@ class Recorder:
             # stalled longer than that after run_state done), and the tail is no counted loss
             "drain_quiet": 1.0,
             "drain_max": 60.0,  # [s] wall
+            # [s] wall: how long past drain_quiet the recorder waits for /clock to reach
+            # the final sim time sim_node's "done" status names (its last tick)
+            "drain_tail": 10.0,
         }
         for name, value in defaults.items():
             node.declare_parameter(name, overrides.get(name, value))
@@ -149,6 +179,9 @@ class Recorder:
         self.messages_taken = 0  # every message a callback took (the main loop's batching)
         self.stop_reason: str | None = None
         self.stop_time: float | None = None
+        self.final_clock_ns: int | None = None  # sim_node's last tick, from its "done"
+        self.sim_node_seen = False  # a sim_node status came: its "done" will name the end
+        self.tail_short_ns = 0  # how far /clock ended short of it when the bag closed
         self.last_msg_wall = time.monotonic()
         self.unresolved: list = []  # messages held until the time source is known
         wanted = [t for t in p["topics"] if t]
@@ -350,6 +383,9 @@ class Recorder:
             self.unresolved.append((name, data, info, recv, time.monotonic()))
         else:
             self._write(st, data, info, recv)
+        if name == contract.DIAGNOSTICS.name and self.final_clock_ns is None:
+            seen, self.final_clock_ns = sim_node_status(data)
+            self.sim_node_seen = self.sim_node_seen or seen
         if name == contract.RUN_STATE.name and self.params["stop_on_run_state"]:
             state = cdr_string(data)
             if state in contract.RUN_STATE_FINAL and self.stop_reason is None:
@@ -465,8 +501,34 @@ class Recorder:
         if self.stop_time is None:
             return False
         now = time.monotonic()
-        quiet = now - self.last_msg_wall > self.params["drain_quiet"]
-        return quiet or now - self.stop_time > self.params["drain_max"]
+        self.tail_short_ns = self._tail_short_ns()
+        if now - self.stop_time > self.params["drain_max"]:
+            return True
+        if now - self.last_msg_wall <= self.params["drain_quiet"]:
+            return False
+        # quiet, but the robot's last ticks may still be on their way: sim_node's "done"
+        # names its final sim time, and /clock (when recorded) must reach it. A reliable
+        # sample lost on the way holds back every later one of its writer until the
+        # writer's next heartbeat repairs it (Fast DDS: up to 3 s), longer than
+        # drain_quiet. The bound counts from run_state, not from the last message: this
+        # recorder's own 1 Hz status on /diagnostics comes back to it.
+        if now - self.stop_time > self.params["drain_quiet"] + self.params["drain_tail"]:
+            return True
+        done_pending = (
+            self.sim_node_seen
+            and self.final_clock_ns is None
+            and self.stop_reason == "run_state done"
+            and contract.CLOCK.name in self.topics
+        )
+        return self.tail_short_ns == 0 and not done_pending
+
+    def _tail_short_ns(self) -> int:
+        """How far [ns] the last /clock taken is short of sim_node's final tick (0 when
+        /clock is not recorded or no "done" status was seen)."""
+        if self.final_clock_ns is None or contract.CLOCK.name not in self.topics:
+            return 0
+        short = self.final_clock_ns - (self.clock_ns or 0)
+        return short if short > 1000 else 0  # the status prints the time to the microsecond
 
     def loss_report(self) -> dict[str, str]:
         """custom_data entries describing losses (rosbag2 custom_data is str -> str)."""
@@ -477,6 +539,8 @@ class Recorder:
             "robian.time_source": self.mode or "sim",
             "robian.lost": ",".join(f"{k}={v}" for k, v in sorted(lost.items())) or "none",
             "robian.unchecked": ",".join(unchecked) or "none",
+            # the robot's last ticks that never came ("0" when /clock reached its final time)
+            "robian.tail_short_s": f"{self.tail_short_ns * 1e-9:.6f}",
         }
 
     def close(self) -> dict:
@@ -489,10 +553,17 @@ class Recorder:
         self.closed = True
         info = self.writer.close(custom_data=self.loss_report())
         lost = sum(t.lost for t in self.topics.values())
+        tail = ""
+        if self.tail_short_ns:
+            tail = (
+                f"; /clock ended {self.tail_short_ns * 1e-9:.3f} s short of the robot's last "
+                f"tick ({self.final_clock_ns * 1e-9:.3f} s): its tail never came"
+            )
         print(
             f"recorder: closed {self.params['output']}: {info['message_count']} messages on "
             f"{len(info['topics_with_message_count'])} topics, {lost} lost"
-            + (f" ({self.stop_reason})" if self.stop_reason else ""),
+            + (f" ({self.stop_reason})" if self.stop_reason else "")
+            + tail,
             file=sys.stderr,
         )
         return info

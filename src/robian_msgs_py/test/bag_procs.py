@@ -10,6 +10,9 @@ Roles (each prints one JSON line on stdout when done):
 - ``echo N [SUBS]``: the node under test, answering once SUBS listeners are matched:
   each /torso/wrench in, one /zmp out with the same stamp and x = 2 fx + fz / 3,
   y = sin(fy) (a pure function of the input).
+- ``late_tail N K PAUSE``: a robot whose last ticks come late: /clock of ticks 1..K, then
+  sim_node's "done" status naming tick N and run_state "done", then PAUSE s of silence,
+  then /clock of ticks K+1..N (none if PAUSE < 0).
 """
 
 from __future__ import annotations
@@ -86,6 +89,45 @@ def flood(n: int, lossy: bool, period_ns: int, done: bool, wrench_readers: int =
     rclpy.shutdown()
 
 
+def late_tail(n: int, k: int, pause_s: float, period_ns: int = 2_000_000) -> None:
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+
+    from robian_msgs_py import convert as cv
+
+    rclpy.init()
+    node = rclpy.create_node("late_tail")
+    pc = node.create_publisher(Clock, c.CLOCK.name, c.CLOCK.qos.to_rclpy())
+    pr = node.create_publisher(String, c.RUN_STATE.name, c.RUN_STATE.qos.to_rclpy())
+    pd = node.create_publisher(
+        c.DIAGNOSTICS.msg_class, c.DIAGNOSTICS.name, c.DIAGNOSTICS.qos.to_rclpy()
+    )
+    while min(p.get_subscription_count() for p in (pc, pr, pd)) < 1:
+        rclpy.spin_once(node, timeout_sec=0.01)
+    publish(pr, String(data="running"))
+
+    def clocks(ticks) -> None:
+        ck = Clock()
+        for i in ticks:
+            ck.clock.sec, ck.clock.nanosec = divmod(i * period_ns, 1_000_000_000)
+            publish(pc, ck)
+        pc.wait_for_all_acked()
+
+    clocks(range(1, k + 1))
+    final = n * period_ns
+    publish(pd, cv.diagnostic_msg(final, "sim_node", {"sim_time_s": f"{final * 1e-9:.6f}"},
+                                  0, "done"))  # fmt: skip
+    pd.wait_for_all_acked()
+    publish(pr, String(data="done"))
+    pr.wait_for_all_acked()
+    if pause_s >= 0:
+        time.sleep(pause_s)
+        clocks(range(k + 1, n + 1))
+    print(json.dumps({"/clock": n if pause_s >= 0 else k}), flush=True)
+    node.destroy_node()
+    rclpy.shutdown()
+
+
 def listen(topic: str, n: int, timeout: float) -> None:
     from robian_msgs_py.record_core import cdr_stamp_ns
 
@@ -151,6 +193,8 @@ if __name__ == "__main__":
             "nodone" not in rest,
             int(next((r[5:] for r in rest if r.startswith("subs=")), 1)),
         )
+    elif role == "late_tail":
+        late_tail(int(rest[0]), int(rest[1]), float(rest[2]))
     elif role == "listen":
         listen(rest[0], int(rest[1]), float(rest[2]) if len(rest) > 2 else 30.0)
     elif role == "echo":

@@ -6,7 +6,10 @@
 - a KEEP_LAST publisher that drops under the flood: what is lost is counted, and
   received + lost equals what was published, exactly;
 - SIGINT closes the bag properly; SIGKILL leaves complete chunks readable (at most
-  0.5 s of log time lost) and ``robian bag reindex`` makes it a complete bag again.
+  0.5 s of log time lost) and ``robian bag reindex`` makes it a complete bag again;
+- the robot's last ticks arriving after run_state "done" and a quiet spell longer than
+  drain_quiet are still recorded (sim_node's "done" names its last tick), and a tail that
+  never comes is said in the bag's metadata.
 
 Nodes are separate processes; every wait is on a process or on the graph.
 """
@@ -219,3 +222,41 @@ def test_sigkill_then_streaming_read_and_reindex(tmp_path):
     print(
         f"\nSIGKILL: {lost_span:.3f} s of log time lost; reindexed {md['message_count']} messages"
     )
+
+
+def late_tail(n: int, k: int, pause_s: float) -> dict:
+    p = subprocess.run(
+        [PY, PROCS, "late_tail", str(n), str(k), str(pause_s)],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+TAIL_TOPICS = ["/clock", "/diagnostics", "/robian/run_state"]
+
+
+@pytest.mark.parametrize("pause_s", [2.5, -1.0], ids=["late", "never"])
+def test_the_robots_last_ticks_after_done_are_waited_for(tmp_path, pause_s):
+    n, k = 500, 400
+    bag = tmp_path / "tail"
+    # drain_quiet 0.5 s: the tail comes 2.5 s after "done" was acknowledged (Fast DDS acks
+    # at its heartbeats, up to 3 s later), well past it; drain_tail its default, 10 s
+    rec = subprocess.Popen(
+        [PY, "-m", "robian_msgs_py.recorder", "-o", str(bag), *TAIL_TOPICS, "--ros-args",
+         "-p", "drain_quiet:=0.5"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    published = late_tail(n, k, pause_s)
+    _, err = rec.communicate(timeout=120)
+    assert rec.returncode == 0, err
+    md = metadata(bag)
+    assert counts(md)["/clock"] == published["/clock"], err
+    short = float(md["custom_data"]["robian.tail_short_s"])
+    if pause_s >= 0:
+        assert short == 0.0 and "short of the robot" not in err, err
+    else:
+        assert short == pytest.approx((n - k) * PERIOD_NS * 1e-9, abs=1e-6), err
+        assert "0.200 s short of the robot's last tick (1.000 s)" in err, err
