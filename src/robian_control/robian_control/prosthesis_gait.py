@@ -104,14 +104,25 @@ def load_spans(
     return [(k0, k1) for k0, k1 in _runs(loaded) if loaded[k0]]
 
 
+def ended(k1: int, n: int, min_swing_samples: int) -> bool:
+    """Whether a stance whose load span ends at sample k1 [0, n) of a record of n samples has
+    ended: the foot stayed unloaded for min_swing_samples samples inside the record. A
+    shorter unloaded tail (a record cut at a fall a few ticks after the foot lost its load,
+    the body tipping off it) may be a dip, as load_spans bridges inside the record: that
+    stance's end is not known, so it is no complete stance."""
+    return k1 + max(1, min_swing_samples) <= n
+
+
 def complete_stances(
     load: np.ndarray, threshold: float, min_swing_samples: int = 0
 ) -> list[tuple[int, int]]:
-    """load_spans' spans that start after the first sample and end before the last
-    (complete stances only)."""
+    """load_spans' spans that start after the first sample and have ended before the
+    record's end (ended: complete stances only)."""
     n = len(load)
     return [
-        (k0, k1) for k0, k1 in load_spans(load, threshold, min_swing_samples) if 0 < k0 < k1 < n
+        (k0, k1)
+        for k0, k1 in load_spans(load, threshold, min_swing_samples)
+        if 0 < k0 < k1 and ended(k1, n, min_swing_samples)
     ]
 
 
@@ -155,13 +166,16 @@ def side_gait(
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    loads = load_spans(fz, STANCE_LOAD_FRACTION * weight, int(round(MIN_SWING_S / dt)))
+    swing = int(round(MIN_SWING_S / dt))
+    loads = load_spans(fz, STANCE_LOAD_FRACTION * weight, swing)
     # footprints first, completeness after: a foot that lands, lifts and sets down again on
-    # its footprint to stand until the record's end is in the final double stance
+    # its footprint to stand until the record's end is in the final double stance; and a
+    # stance counts only once its swing has lasted MIN_SWING_S (ended): a walk read until
+    # its fall ends with the foot the body tipped off, whose stance the fall ended
     spans = [
         (k0, k1)
         for k0, k1 in footprints(loads, x)
-        if 0 < k0 < k1 < len(t) and t[k1 - 1] - t[k0] >= MIN_STANCE_S
+        if 0 < k0 < k1 and ended(k1, len(t), swing) and t[k1 - 1] - t[k0] >= MIN_STANCE_S
     ]
     nan = float("nan")
     if not spans:

@@ -184,8 +184,10 @@ def test_the_minimum_swing_applies_to_the_record_s_ends_as_stances():
     fz[(t >= 0.6) & (t < 0.65)] = 0.0  # a 50 ms dip in it
     fz[(t >= 1.5) & (t < 2.2)] = WEIGHT  # one gait stance, a step ahead
     assert _stances(t, fz, np.where(t >= 1.2, 0.3, 0.0))[0] == 1
-    load = np.array([0] * 3 + [1] * 10 + [0] * 3)
+    load = np.array([0] * 3 + [1] * 10 + [0] * 5)
     assert complete_stances(load, 0.5, min_swing_samples=5) == [(3, 13)]
+    # unloaded for less than the minimum swing when the record ends: no known end
+    assert complete_stances(load[:-1], 0.5, min_swing_samples=5) == []
     with pytest.raises(ValueError, match="min_swing_samples -1"):
         complete_stances(load, 0.5, min_swing_samples=-1)
 
@@ -193,7 +195,7 @@ def test_the_minimum_swing_applies_to_the_record_s_ends_as_stances():
 def test_a_landing_bounce_is_bridged_by_the_minimum_swing_as_by_the_footprint():
     """The landing bounce of test_a_landing_bounce_does_not_split_a_stance at 500 Hz: its
     3-sample unload is shorter than MIN_SWING_S, one stance either way."""
-    load = np.array([0] * 3 + [1] * 10 + [0] * 3 + [1] * 30 + [0] * 60 + [1] * 20 + [0] * 5)
+    load = np.array([0] * 3 + [1] * 10 + [0] * 3 + [1] * 30 + [0] * 60 + [1] * 20 + [0] * 50)
     assert complete_stances(load, 0.5, min_swing_samples=round(MIN_SWING_S * RATE)) == [
         (3, 46),
         (106, 126),
@@ -217,3 +219,19 @@ def test_a_foot_set_down_again_on_its_last_footprint_is_in_the_final_double_stan
     assert n == 1 and stance == pytest.approx(0.9, abs=2.5 / RATE)
     x[t >= 5.6] = 1.3  # set down a step further on: the closing contact was a stance
     assert _stances(t, fz, x)[0] == 2
+
+
+def test_a_stance_the_fall_ends_is_no_complete_stance():
+    """A walk is read until its fall: the foot the body tips off loses its load a few ticks
+    before the record ends. That stance has no known end (its swing never lasted
+    MIN_SWING_S), so it is not counted; the same stance with a real swing after it is."""
+    t = np.arange(0.0, 3.0, 1.0 / RATE)
+    fz = np.zeros_like(t)
+    x = np.where(t >= 1.2, 0.3, 0.0)
+    fz[(t >= 0.5) & (t < 1.0)] = WEIGHT  # a gait stance with a real swing after it
+    fz[(t >= 1.5) & (t < 2.2)] = WEIGHT  # the last stance before the fall
+    cut = int(np.searchsorted(t, 2.2 + 0.5 * MIN_SWING_S))  # fell 50 ms after it unloaded
+    n, stance = _stances(t[:cut], fz[:cut], x[:cut])
+    assert n == 1 and stance == pytest.approx(0.5, abs=2.5 / RATE)
+    cut = int(np.searchsorted(t, 2.2 + MIN_SWING_S + 0.01))  # fell after a real swing
+    assert _stances(t[:cut], fz[:cut], x[:cut])[0] == 2
