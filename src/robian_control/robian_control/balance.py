@@ -48,6 +48,9 @@ from robian_sim.params import rppp_params
 #: robian_sim.loads explains the other load thresholds).
 LOAD_THRESHOLD_N = 30.0
 
+#: Fixed-point rounds of BalanceController.toe_clearance (the raised leg's shank tilt).
+CLEARANCE_ROUNDS = 3
+
 #: Leg joint suffixes, pelvis to foot (contract.LEG_JOINTS order within a side).
 LEG_SUFFIXES = tuple(n[len("left_") :] for n in contract.LEG_JOINTS[:6])
 
@@ -110,7 +113,12 @@ class LegStrategyGains:
     touch-down [s]; com_cutoff_hz: CoM velocity low-pass [Hz]; pelvis_attitude: share of
     the measured pelvis roll/pitch (IMU; the pattern keeps it upright) fed back to the loaded
     legs' hip roll/pitch targets (the stance-hip torso control of SIMBICON, Yin et al. 2007),
-    bounded by attitude_max [rad].
+    bounded by attitude_max [rad]. prosthesis_side: the side whose ankle pitch is a
+    prosthesis's that does not obey its servo (prosthesis_balance: the balance the user asked
+    for with prosthesis.balance = 1; None: both ankles obey, the intact controller): the
+    ankle strategy's sagittal share of that foot goes to the sound ankle, and its swing
+    foot's toe is lifted by the hip and knee by what the ankle's missing dorsiflexion drops
+    it (toe_clearance).
     """
 
     ankle_dcm: float = 0.0
@@ -127,6 +135,7 @@ class LegStrategyGains:
     com_cutoff_hz: float = 15.0
     pelvis_attitude: float = 0.0
     attitude_max: float = 0.15
+    prosthesis_side: str | None = None
 
 
 @dataclass
@@ -192,6 +201,20 @@ class FootKinematics:
             anchor = self.data.xanchor[model.joint(f"{s}_ankle_pitch").id]
             rot = self.data.site_xmat[i].reshape(3, 3)
             self.sole_from_ankle[s] = rot.T @ (self.data.site_xpos[i] - anchor)
+        #: {side: ((forward, up), ...) [m]} of the foot's frontmost and hindmost contact
+        #: points from the ankle pitch axis, foot flat at the zero pose (toe_clearance's
+        #: levers: the toe and the heel)
+        self.toe_from_ankle = {}
+        for s in contract.SIDES:
+            anchor = self.data.xanchor[model.joint(f"{s}_ankle_pitch").id]
+            pts = [
+                self.data.geom_xpos[g] - anchor
+                for g in range(model.ngeom)
+                if (model.geom(g).name or "").startswith(f"{s}_contact_")
+            ]
+            if pts:
+                ends = (max(pts, key=lambda p: float(p[0])), min(pts, key=lambda p: float(p[0])))
+                self.toe_from_ankle[s] = tuple((float(p[0]), float(p[2])) for p in ends)
 
     def sole_poses(
         self, names: Sequence[str], q: np.ndarray, quat_wxyz: np.ndarray
@@ -281,6 +304,12 @@ class BalanceController:
         self.odom_origin: np.ndarray | None = None
         self._com_vel = LowPass(legs.com_cutoff_hz if legs else 15.0, dt)
         self._swing_hold: dict[str, tuple[float, np.ndarray]] = {}
+        self._prosthetic_ankle: float | None = None  # its measured pitch [rad], this tick
+        if legs is not None and legs.prosthesis_side not in (None, *contract.SIDES):
+            raise ValueError(
+                f"prosthesis_side must be None or one of {contract.SIDES}, "
+                f"got {legs.prosthesis_side!r}"
+            )
         self.kin = kinematics
         self.pattern = pattern
         self.strokes = strokes
@@ -305,6 +334,9 @@ class BalanceController:
         """One control tick at time t [s]; see the class docstring."""
         poses = self.kin.sole_poses(joint_names, q, imu_quat_wxyz)
         com_rel = self.kin.com_offset()
+        if self.legs is not None and self.legs.prosthesis_side is not None:
+            j = f"{self.legs.prosthesis_side}_ankle_pitch"
+            self._prosthetic_ankle = float(q[list(joint_names).index(j)])
         planned = self.pattern.foot_positions(t)
         # Leg odometry: the pelvis is where the loaded feet say it is.
         weights = {s: max(0.0, float(foot_wrenches[s][2])) for s in poses}
@@ -492,11 +524,12 @@ class BalanceController:
             ex = _clip(float(dcm_err[0]), -g.dcm_clip, g.dcm_clip)
             ey = _clip(float(dcm_err[1]), -g.dcm_clip, g.dcm_clip)
             k = g.ankle_dcm * g.mass * GRAVITY_MPS2
+            pitch_share = self._pitch_shares(weights, total, swing)
             for s in contract.SIDES:
                 share = weights[s] / total
                 if share <= 0 or (swing is not None and swing[0] == s):
                     continue
-                tau_x, tau_y = k * ex * share, k * ey * share  # the vector law's order
+                tau_x, tau_y = k * ex * pitch_share[s], k * ey * share  # the vector law's order
                 out[f"{s}_ankle_pitch"] = _clip(tau_x / g.servo_kp, -g.ankle_max, g.ankle_max)
                 out[f"{s}_ankle_roll"] = _clip(-tau_y / g.servo_kp, -g.ankle_max, g.ankle_max)
         # Pelvis attitude through the stance hips: pelvis pitch = thigh pitch - hip pitch in the
@@ -512,6 +545,9 @@ class BalanceController:
                 lim = g.attitude_max
                 out[f"{s}_hip_pitch"] = _clip(g.pelvis_attitude * pitch * share, -lim, lim)
                 out[f"{s}_hip_roll"] = _clip(g.pelvis_attitude * roll * share, -lim, lim)
+        if g.prosthesis_side is not None and swing is not None and swing[0] == g.prosthesis_side:
+            for name, off in self.toe_clearance(t, swing[0]).items():
+                out[name] = out.get(name, 0.0) + off
         # Swing foot in the world: IK from the estimated pelvis pose (IMU orientation) to the
         # planned ankle, plus a DCM step shift; held and faded out after touch-down.
         if g.swing_world or g.step_dcm > 0:
@@ -579,6 +615,63 @@ class BalanceController:
                 for k, suf in enumerate(LEG_SUFFIXES):
                     out[f"{side}_{suf}"] = out.get(f"{side}_{suf}", 0.0) + fade * float(off[k])
         return out
+
+    def _pitch_shares(self, weights, total: float, swing) -> dict[str, float]:
+        """{side: its share [-] of the ankle strategy's sagittal torque}: the load's (the
+        intact controller), or with legs.prosthesis_side all of it on the sound ankle while
+        that ankle is loaded and in stance (a passive ankle ignores its servo: its share
+        would be lost), none on the prosthetic one."""
+        shares = {s: weights[s] / total for s in contract.SIDES}
+        pside = self.legs.prosthesis_side
+        if pside is None:
+            return shares
+        sound = "right" if pside == "left" else "left"
+        if shares[sound] > 0 and not (swing is not None and swing[0] == sound):
+            return {pside: 0.0, sound: 1.0}
+        return shares
+
+    def toe_clearance(self, t: float, side: str) -> dict[str, float]:
+        """Leg joint offsets [rad] of side's swing leg that raise its ankle by what the
+        ankle's not following the plan drops the sole [m]: the measured ankle pitch q against
+        the plan's q* (REP-103, + plantarflexion), Delta = q - q*, drops a sole point (x, z)
+        from the ankle axis by x sin Delta + z (1 - cos Delta): the toe when the ankle lacks
+        the plan's dorsiflexion (Delta > 0, mid-swing), the heel when it lacks its
+        plantarflexion (Delta < 0); the larger drop of the two is made up. IK of the planned
+        pelvis to the raised planned ankle gives the hip and knee that lift it (the hip
+        hiking / knee flexion a transtibial amputee's swing uses for clearance). Empty when
+        neither end is lower than planned."""
+        if self._prosthetic_ankle is None or side not in self.kin.toe_from_ankle:
+            return {}
+        i0 = 0 if side == "left" else 6
+        ia = i0 + LEG_SUFFIXES.index("ankle_pitch")
+        plan_q = self.pattern.legs(t)
+        delta = self._prosthetic_ankle - float(plan_q[ia])
+        base, rot = self.pattern.pelvis(t)[None], np.eye(3)[None]
+        foot = rot_y(np.array([self.pattern.pitch(t, side)]))
+        planned = np.asarray(self.pattern.ankle(t, side), dtype=float)
+        qs, tilt = None, 0.0
+        # the raised leg's shank tilts (its knee bends more) and the passive ankle does not
+        # take that up: the foot turns with the shank by minus the IK's ankle change, which
+        # drops the sole again; a few fixed-point rounds take it in (3: within 1 mm of the
+        # fixed point for 20 deg, test_prosthesis_balance)
+        for _ in range(CLEARANCE_ROUNDS):
+            d = delta + tilt
+            drop = max(
+                x * math.sin(d) + z * (1.0 - math.cos(d)) for x, z in self.kin.toe_from_ankle[side]
+            )
+            if not drop > 0:
+                break
+            ankle = planned.copy()
+            ankle[2] += drop
+            qs = leg_ik(self.pattern.geometry, side, base, rot, ankle[None], foot)[0]
+            tilt = -(float(qs[LEG_SUFFIXES.index("ankle_pitch")]) - float(plan_q[ia]))
+        if qs is None:
+            return {}
+        return {
+            f"{side}_{suf}": float(qs[k] - plan_q[i0 + k])
+            for k, suf in enumerate(LEG_SUFFIXES)
+            if suf != "ankle_pitch"  # the passive ankle takes no command
+        }
 
     @staticmethod
     def _base_yaw(quat_wxyz: np.ndarray) -> float:
@@ -697,6 +790,16 @@ class PatternReference:
         return out
 
 
+def prosthesis_balance(params: dict | None) -> dict:
+    """The LegStrategyGains fields of the prosthesis-aware balance a loaded parameter file
+    asks for: {"prosthesis_side": side} when its prosthesis section has balance = 1, else {}
+    (no prosthesis, or balance 0 / absent: the intact controller, unchanged)."""
+    pros = (params or {}).get("prosthesis") or {}
+    if int(pros.get("balance", 0)) != 1:
+        return {}
+    return {"prosthesis_side": str(pros["side"])}
+
+
 #: zmp_controller's defaults for the walk (measured: robian16 stands the whole schedule).
 DEFAULT_ODOMETRY = "anchored"
 DEFAULT_ANKLE_DCM = 1.0
@@ -749,6 +852,7 @@ def controller_for(
             pelvis_attitude=pelvis_attitude,
             servo_kp=float(params["joint_control"]["leg_kp"]),
             mass=float(params["body"]["mass"]),
+            **prosthesis_balance(params),
             **(legs_extra or {}),
         )
     return BalanceController(

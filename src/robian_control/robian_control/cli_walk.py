@@ -527,6 +527,13 @@ def add_body_arguments(p: argparse.ArgumentParser) -> None:
         "mass), SIDE:esr (an energy-storing foot: a keel on a near-rigid ankle and a sprung "
         "forefoot); robian_sim.prosthesis; default: none",
     )
+    p.add_argument(
+        "--prosthesis-balance",
+        action="store_true",
+        help="with a prosthesis: the prosthesis-aware balance (prosthesis.balance 1: the "
+        "sound ankle takes the ankle strategy's sagittal share, hip and knee lift the "
+        "prosthetic sole in swing); default: the intact controllers",
+    )
 
 
 def parse_body(args) -> dict | None:
@@ -534,12 +541,20 @@ def parse_body(args) -> dict | None:
     when none is given (the shipped body: the nodes get no params_file); UsageError naming
     the bad value and its allowed range."""
     prosthesis = getattr(args, "prosthesis", None)
-    if args.params is None and args.mass is None and args.height is None and prosthesis is None:
+    asked = prosthesis is not None or getattr(args, "prosthesis_balance", False)
+    if args.params is None and args.mass is None and args.height is None and not asked:
         return None
     if args.params is not None and not args.params.is_file():
         raise UsageError(f"--params {str(args.params)!r}: no such file")
     try:
         data = body_params(args.params, args.mass, args.height, prosthesis)
+        if getattr(args, "prosthesis_balance", False):
+            if not data.get("prosthesis"):
+                raise ParameterError(
+                    "--prosthesis-balance: the run has no prosthesis; give --prosthesis "
+                    "SIDE:KIND or a --params file with a prosthesis section"
+                )
+            data["prosthesis"]["balance"] = 1
         check_model(SCENARIO_MODELS[args.scenario], data)  # what only the built model says
     except ParameterError as exc:
         raise UsageError(str(exc)) from None
@@ -579,6 +594,7 @@ def main(argv: list[str], prog: str = "robian walk") -> int:
             else ""
         )
         + (f", prosthesis {args.prosthesis}" if args.prosthesis else "")
+        + (", prosthesis-aware balance" if args.prosthesis_balance else "")
         + (f", {args.cycles} cycles" if args.cycles != CYCLES else "")
         + f", {args.clock}, robot {args.robot}), {total:.2f} s -> {out}",
         file=sys.stderr,

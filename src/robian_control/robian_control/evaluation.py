@@ -33,6 +33,7 @@ from robian_sim.gait import load_gait
 from robian_sim.gait.schedule import stage_span
 from robian_sim.loads import STANCE_LOAD_BW
 from robian_sim.params import load_params
+from robian_sim.prosthesis import balance_description
 from robian_sim.sole_kinematics import SolePoses
 
 __all__ = ["ZMP_MARGIN_M", "margin_share", "sole_outline"]  # re-exported: support's figure
@@ -401,6 +402,9 @@ def summarize(
         side = ((params or {}).get("prosthesis") or {}).get("side", prosthetic_side)
         if side is not None:
             s.prosthesis = prosthesis_summary(poses, js, side, s.fell_at_s)
+            balance = balance_description(params)
+            if balance is not None:  # the run had a prosthesis: say how it was balanced
+                s.prosthesis["balance"] = balance
             if s.fell_at_s is not None:  # which way it fell, against the prosthesis's side
                 k = int(np.argmax(t >= s.fell_at_s))
                 s.prosthesis["fall"] = prosthesis_gait.fall_direction(quat[k], side)

@@ -61,6 +61,7 @@ from robian_control.balance import (
     FootKinematics,
     LegStrategyGains,
     PatternReference,
+    prosthesis_balance,
 )
 from robian_control.pattern import retarget
 from robian_control.pattern.footsteps import WalkParams
@@ -352,10 +353,19 @@ class HumanBalanceController:
     foot load is the wrench's normal force in the sole frame.
 
     kinematics: FootKinematics of human25; leg_laws: the RetargetedPattern gait_player plays;
-    setup: the HumanWalkSetup; dt: control period [s]; mass: the manikin's mass [kg].
+    setup: the HumanWalkSetup; dt: control period [s]; mass: the manikin's mass [kg];
+    prosthesis: LegStrategyGains fields of balance.prosthesis_balance (None: none).
     """
 
-    def __init__(self, kinematics, leg_laws, setup: HumanWalkSetup, dt: float, mass: float):
+    def __init__(
+        self,
+        kinematics,
+        leg_laws,
+        setup: HumanWalkSetup,
+        dt: float,
+        mass: float,
+        prosthesis: dict | None = None,
+    ):
         self.setup = setup
         extra = {}
         controller_class = BalanceController
@@ -368,7 +378,9 @@ class HumanBalanceController:
             strokes={},
             dt=dt,
             enabled=False,  # no moving masses on the manikin
-            legs=LegStrategyGains(ankle_dcm=setup.ankle_dcm, mass=mass, **setup.legs),
+            legs=LegStrategyGains(
+                ankle_dcm=setup.ankle_dcm, mass=mass, **setup.legs, **(prosthesis or {})
+            ),
             **extra,
         )
         self.feet = (
@@ -510,7 +522,7 @@ def human_controller(
         leg_laws = human_leg_laws(load_gait(gait_source, cycles=cycles), setup)
     return HumanBalanceController(
         FootKinematics(model), leg_laws, setup, 1.0 / float(control_rate),
-        float(np.sum(model.body_mass)),
+        float(np.sum(model.body_mass)), prosthesis_balance(params),
     )  # fmt: skip
 
 

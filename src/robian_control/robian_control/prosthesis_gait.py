@@ -273,6 +273,8 @@ def summary_lines(fig: dict) -> list[str]:
         f"prosthesis       {fig['side']}: {p['stances']} stances (sound {s['stances']}); "
         "prosthetic / sound, symmetry index"
     )
+    if fig.get("balance"):  # the run's balance with its prosthesis (evaluation.summarize)
+        fell = [*fell, f"  balance        {fig['balance']}"]
     if not p["stances"] and not s["stances"]:  # nothing to compare: say so in one line
         return [
             head,

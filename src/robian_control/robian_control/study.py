@@ -256,6 +256,9 @@ def varied_point(params: dict[str, Any], point: Point) -> dict[str, Any]:
                 f"{point.get(PROSTHESIS_DIM, NO_PROSTHESIS)}); give one with --prosthesis "
                 "SIDE:KIND or a dimension prosthesis=SIDE:KIND"
             )
+        sec = out[PROSTHESIS_DIM]
+        if any(k == f"{PROSTHESIS_PREFIX}balance" for k, _ in pros):
+            sec.setdefault("balance", 0)  # optional, absent = 0: a leaf to vary
         out = varied_many(out, pros)
     return out
 

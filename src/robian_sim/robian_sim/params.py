@@ -172,6 +172,11 @@ POWERED_SCHEMA: dict[str, tuple[float, float]] = {
     "track_kv": (0.0, 1e3),
 }
 POWERED_LAWS = ("impedance", "track")
+#: An optional key of every kind: balance, 0 (absent: the controllers unchanged) or 1 (the
+#: prosthesis-aware balance the user asks for, robian_control.balance.prosthesis_balance: the
+#: sound ankle takes the ankle strategy's sagittal share, the hip and knee lift the
+#: prosthetic foot's toe in swing).
+PROSTHESIS_OPTIONAL = ("balance",)
 #: The energy-storing-and-returning (ESR) foot's keys besides PROSTHESIS_SCHEMA's (whose
 #: stiffness, damping and neutral are then the near-rigid pylon-foot attachment's ankle pitch
 #: spring, mass the whole foot's): toe_stiffness [N m/rad], toe_damping [N m s/rad] and
@@ -206,7 +211,7 @@ def validate_prosthesis(sec: Any, source: str = "parameters") -> None:
     powered = sec["kind"] == "powered"
     extra = {"powered": POWERED_SCHEMA, "esr": ESR_SCHEMA}.get(sec["kind"], {})
     schema = {**PROSTHESIS_SCHEMA, **extra}
-    allowed = {"side", "kind", *schema, *(("law",) if powered else ())}
+    allowed = {"side", "kind", *schema, *PROSTHESIS_OPTIONAL, *(("law",) if powered else ())}
     unknown = set(sec) - allowed
     if unknown:
         raise ParameterError(
@@ -221,6 +226,11 @@ def validate_prosthesis(sec: Any, source: str = "parameters") -> None:
         _require(sec, key, "prosthesis", lo, hi)
     if powered and sec["keel"] not in (0, 1):
         raise ParameterError(f"{source}: prosthesis.keel = {sec['keel']} must be 0 or 1")
+    if sec.get("balance", 0) not in (0, 1) or isinstance(sec.get("balance"), bool):
+        raise ParameterError(
+            f"{source}: prosthesis.balance = {sec.get('balance')!r} must be 0 (the controllers "
+            "unchanged) or 1 (prosthesis-aware balance)"
+        )
 
 
 def validate(data: dict[str, Any], source: str = "parameters") -> None:

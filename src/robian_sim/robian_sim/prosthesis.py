@@ -287,3 +287,21 @@ def parse_choice(text: str) -> tuple[str, str]:
 def prosthesis_of(data: dict[str, Any]) -> dict[str, Any] | None:
     """The prosthesis section of a loaded parameter file (None: both legs intact)."""
     return data.get("prosthesis") or None
+
+
+def balance_description(data: dict[str, Any] | None) -> str | None:
+    """What a run's summary says of its balance with a prosthesis (data: the run's loaded
+    parameter file; None without a prosthesis): the intact controllers, or the
+    prosthesis-aware balance the user asked for with prosthesis.balance = 1
+    (robian_control.balance.prosthesis_balance)."""
+    pros = prosthesis_of(data or {})
+    if pros is None:
+        return None
+    if int(pros.get("balance", 0)) != 1:
+        return "the intact controllers (prosthesis.balance 0)"
+    side = pros["side"]
+    sound = "right" if side == "left" else "left"
+    return (
+        f"prosthesis-aware (prosthesis.balance 1): the ankle strategy's sagittal share on "
+        f"the sound {sound} ankle, the {side} sole's clearance in swing from hip and knee"
+    )
