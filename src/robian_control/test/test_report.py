@@ -617,6 +617,9 @@ def test_compare_sets_a_prosthesis_walk_beside_the_intact_walk(robian_bag, tmp_p
     page = rep.index_path.read_text()
     assert "<h2>The prosthesis against the intact walk</h2>" in page
     assert 'src="prosthesis_compare.png"' in page and "push-off work [J]" in page
+    # the balance it walked with: the intact controllers unless the user asked otherwise
+    assert pc["balance"] == "the intact controllers (prosthesis.balance 0)"
+    assert "Balance: the intact controllers (prosthesis.balance 0)." in page
     parser = _VisibleText()
     parser.feed(page)
     assert not _leaks("\n".join(parser.chunks))

@@ -20,6 +20,7 @@ from robian_control.report.common import _plt, _save, shade_stages
 from robian_control.report.fig_human import SLIDERS
 from robian_control.report.fig_rppp import _strokes
 from robian_msgs_py import contract
+from robian_sim.prosthesis import balance_description
 
 #: The wrench components drawn and compared (the issue's: the embedding point's forces and
 #: the two moments the RPPP must reproduce), as (column of the wrench, label, unit).
@@ -133,6 +134,7 @@ def compare_prosthesis(bag: Path, intact: Path, out: Path) -> dict[str, Any]:
         "\n".join(
             [
                 f"prosthesis: {side}, {params['prosthesis']['kind']}",
+                f"balance: {balance_description(params)}",
                 f"pelvis: up to {mm:.1f} mm off the intact walk's"
                 + ("" if at is None else f" (1 cm at {at:.2f} s)"),
                 "ideal check: "
@@ -155,6 +157,7 @@ def compare_prosthesis(bag: Path, intact: Path, out: Path) -> dict[str, Any]:
         "intact": str(intact),
         "side": side,
         "kind": params["prosthesis"]["kind"],
+        "balance": balance_description(params),
         "figures": {"intact": r, "prosthesis": f},
         "verdicts": prosthesis_check.verdicts(r, f),
         "within_tolerance": ok,

@@ -122,7 +122,10 @@ def _prosthesis_table(pc: dict) -> str:
         f"<p>{e(pc['side'])} {e(pc['kind'])} prosthesis against the intact walk "
         f"<code>{e(pc['intact'])}</code>: "
         + e("within the tolerance" if pc["within_tolerance"] else "outside the tolerance")
-        + f"; pelvis up to {pc['pelvis_off_mm']:.1f} mm off the intact walk's.</p>",
+        + f"; pelvis up to {pc['pelvis_off_mm']:.1f} mm off the intact walk's."
+        # the balance it walked with (a report of a store made before has none)
+        + (f" Balance: {e(pc['balance'])}." if pc.get("balance") else "")
+        + "</p>",
         "<table><tr><th>figure</th><th>side</th><th>intact</th><th>with the prosthesis</th>"
         "<th>difference</th><th>tolerance</th><th>verdict</th></tr>",
     ]
