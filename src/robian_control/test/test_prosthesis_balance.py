@@ -160,3 +160,17 @@ def test_a_study_sets_the_balance_and_a_walk_needs_a_prosthesis_for_it():
         parse_body(parse_args(["--prosthesis-balance"]))
     args = parse_args(["--prosthesis", "right:esr", "--prosthesis-balance"])
     assert parse_body(args)["prosthesis"]["balance"] == 1
+
+
+def test_the_summary_says_which_balance_ran():
+    from robian_control.prosthesis_gait import SideGait, prosthesis_figures, summary_lines
+
+    nan = float("nan")
+    none = SideGait(0, nan, nan, nan, nan, nan, nan, nan)
+    fig = prosthesis_figures({"left": none, "right": none}, "left")
+    assert not any("balance" in line for line in summary_lines(fig))  # a bag made before
+    data = load_params(None)
+    data["prosthesis"] = {**passive_ankle("left", 25.0, -0.0878), "balance": 1}
+    fig["balance"] = balance_description(data)
+    assert summary_lines(fig)[-1] == f"  balance        {fig['balance']}"
+    assert summary_lines(fig)[-1].startswith("  balance        prosthesis-aware")
