@@ -1003,15 +1003,21 @@ def _run_phases(
     ck.targets[joint] = q_hold
     t_e = _latest(ck)
     _wait_robot(ck, robot, tol.estop_s, "the estop check")
+    # toward the command only: a damped robot may sag or even fall under the stop (a
+    # loaded machine held one stop long enough for the robot to fall, and the probed
+    # slider moved 5.8 mm with it), which is no command obeyed
+    span = q_hold - q_e
     q = np.array([ck.js_q[i][k] for i in range(i1, len(ck.js_q))])
-    dist = float(np.nanmax(np.abs(q - q_e))) if q.size else 0.0
+    q = q[np.isfinite(q)]
+    toward = float(np.max((q - q_e) * np.sign(span))) if q.size and span else 0.0
+    dist = max(0.0, toward)
     allowed = tol.estop_fraction * abs(step)
     out.append(
         CheckResult(
             "estop ignores commands",
             PASS if dist <= allowed else FAIL,
-            f"under {contract.ESTOP.name} true, {joint} moved {dist:.4f} after a command of "
-            f"{q_hold - q_e:+.4f} (at most {allowed:.4f} allowed)",
+            f"under {contract.ESTOP.name} true, {joint} moved {dist:.4f} toward a command of "
+            f"{span:+.4f} (at most {allowed:.4f} allowed)",
         )
     )
     # damping: the probe joint's speed under the stop must die out, not grow
