@@ -54,14 +54,27 @@ def test_walk_refuses_a_bad_body_or_schedule_before_anything_starts(tmp_path, ar
     assert not (tmp_path / "bag").exists() and not (tmp_path / "bag.logs").exists()
 
 
-def test_a_body_the_contact_model_cannot_carry_is_refused_before_the_walk(tmp_path):
-    # 20 kg, 1.00 m: the shipped 50 kN/m per contact point is too stiff for its light foot
-    # (the contact's time constant under 2 physics steps), which only the built model says
+def test_a_contact_the_model_cannot_carry_is_refused_before_the_walk(tmp_path):
+    # 20 kg, 1.00 m: refused at the shipped 50 kN/m before the contact followed the body
+    # mass (its light foot's time constant 1.83 ms); now its points take 40 kN/m and walk
     argv = ["--scenario", "human", "--mass", "20", "--height", "1.0"]
-    with pytest.raises(UsageError, match=r"time constant of 1.8\d+ ms < 2 .*stiffness <= "):
+    args = cli_walk.parse_args([*argv, "--out", str(tmp_path / "light")])
+    assert args.body["body"] == {"mass": 20.0, "height": 1.0}
+    # 60 kN/m (at 25 kg; x0.8 here) is too stiff for MuJoCo at any body (2 physics steps),
+    # which only the built model says
+    data = load_params()
+    data["contact"]["stiffness"] = 60000.0
+    stiff = tmp_path / "stiff.yaml"
+    stiff.write_text(yaml.safe_dump(data))
+    argv += ["--params", str(stiff)]
+    with pytest.raises(UsageError, match=r"60000 N/m \(x0.8 for this body's mass\) gives a "):
         cli_walk.parse_args([*argv, "--out", str(tmp_path / "bag")])
+    with pytest.raises(UsageError, match=r"time constant of 1.8\d+ ms < 2 .*stiffness <= 5"):
+        cli_walk.parse_args([*argv, "--out", str(tmp_path / "bag")])
+    assert not (tmp_path / "bag").exists()
+    study = ["--scenario", "human", "--params", str(stiff), "--vary", "body.mass=20"]
     with pytest.raises(UsageError, match=r"time constant"):
-        cli_study.main(["--scenario", "human", "--vary", "body.mass=20", "--height", "1.0"], "s")
+        cli_study.main([*study, "--height", "1.0"], "s")
 
 
 def test_walk_refuses_a_parameter_file_with_a_value_out_of_range(tmp_path):

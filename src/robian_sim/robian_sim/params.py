@@ -105,8 +105,9 @@ SCHEMA: dict[str, dict[str, tuple[float, float]]] = {
         "force_slide": (1e-3, 1e5),
     },
     "contact": {
-        "stiffness": (1.0, 1e8),  # [N/m] per point
-        "damping": (0.0, 1e6),  # [N s/m] per point
+        # [N/m], [N s/m] per point of a 25 kg body, x mass / 25 kg (models.contact.body_scale)
+        "stiffness": (1.0, 1e8),
+        "damping": (0.0, 1e6),
         "friction": (0.05, 1.0),
         "impedance": (0.01, 0.99),
         "impratio": (1.0, 1000.0),

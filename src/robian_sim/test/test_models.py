@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -278,6 +279,77 @@ def test_contact_mapping_uses_mujocos_regulariser():
         models.contact_solref(1e9, 100.0, 1.0, 0.5, 0.001)
     with pytest.raises(ParameterError, match="stiffness"):
         models.contact_solref(-1.0, 100.0, 1.0, 0.5, 0.001)
+
+
+#: Bodies (mass [kg], height [m]) of the 40-sample sweep's corners: the lightest (refused
+#: before the contact followed the body), the shipped, the paper's adult, the heaviest.
+CONTACT_BODIES = [(20.0, 1.0), (22.37, 1.169), (25.0, 1.1), (75.0, 1.78), (110.0, 1.92)]
+
+
+@pytest.mark.parametrize("kind", ["human25", "robian16"])
+def test_contact_stiffness_and_damping_follow_the_body_mass(kind):
+    """Each foot point's K and B are the file's x M / 25 kg: the shipped body's exactly,
+    and at every body the same contact time constant (>= 2 steps), sinkage and damping
+    ratio as the shipped body's (robian_sim.models.contact, module docstring)."""
+    c = load_params()["contact"]
+    # robian16's rigid sole plate: every point takes robot_foot.contact_damping
+    damping = load_params()["robot_foot"]["contact_damping"] if kind == "robian16" else None
+    taus, sinkage, zeta = [], [], []
+    for mass, height in CONTACT_BODIES:
+        m = models.build_model(kind, mass=mass, height=height)
+        scale = mass / 25.0
+        points = [g for g in range(m.ngeom) if "_contact_" in m.geom(g).name]
+        for g in points:
+            w = m.body_invweight0[m.geom_bodyid[g], 0]
+            k = models.physical_stiffness(m.geom_solref[g], m.geom_solimp[g], w)
+            assert k == pytest.approx(c["stiffness"] * scale, rel=1e-12), (mass, height)
+            b = -m.geom_solref[g][1] / (w * (1.0 - m.geom_solimp[g][1]))
+            assert b == pytest.approx((damping or c["damping"]) * scale, rel=1e-12), (mass, height)
+            taus.append(1.0 / math.sqrt(-m.geom_solref[g][0]))
+            # damping ratio of the point on its own effective mass 1 / w
+            zeta.append(b / (2.0 * math.sqrt(k / w)))
+        weight = float(m.body_mass.sum()) * G
+        sinkage.append(weight / (len(points) * c["stiffness"] * scale))
+        if (mass, height) == (25.0, 1.1):  # the shipped body: the same solref as without mass
+            shipped = models.build_model(kind)
+            np.testing.assert_array_equal(m.geom_solref, shipped.geom_solref)
+    assert min(taus) >= 2 * contract.PHYSICS_DT
+    # human25's feet are de Leva fractions of the mass (w M the same); robian16's RPPP is not
+    # quite (its inverse weights differ by 0.2 % between 20 and 110 kg)
+    tol = 1e-9 if kind == "human25" else 3e-3
+    n = len(points)
+    for i in range(1, len(CONTACT_BODIES)):
+        np.testing.assert_allclose(taus[i * n : (i + 1) * n], taus[:n], rtol=tol)
+        np.testing.assert_allclose(zeta[i * n : (i + 1) * n], zeta[:n], rtol=tol)
+    np.testing.assert_allclose(sinkage, sinkage[2], rtol=tol)
+
+
+def test_a_contact_too_stiff_for_mujoco_is_refused_with_the_allowed_value():
+    """The bound scales with the body: the file's stiffness the message allows builds at
+    that body (its time constant 2 steps), a stiffness 1 % above it is refused, naming the
+    value, the body's factor and the allowed range; at 25 kg the message has no factor."""
+    data = load_params()
+    data["contact"]["stiffness"] = 1e6
+    with pytest.raises(ParameterError, match=r"contact.stiffness = 1e\+06 N/m \(x0.8 for") as e:
+        models.build_model("human25", mass=20.0, height=1.0, params=data)
+    msg = str(e.value)
+    assert "ms < 2 timesteps (2.000 ms)" in msg
+    allowed = float(msg.rsplit("stiffness <= ", 1)[1].split()[0])
+    # the same bound at every body: the contact's time constant does not depend on it
+    with pytest.raises(ParameterError, match=re.escape(f"stiffness <= {allowed:.4g} N/m")) as e25:
+        models.build_model("human25", mass=25.0, height=1.1, params=data)
+    assert "for this body" not in str(e25.value)
+    data["contact"]["stiffness"] = allowed * 0.999  # the message's 4 digits, rounded
+    m = models.build_model("human25", mass=20.0, height=1.0, params=data)
+    tau = min(
+        1 / math.sqrt(-m.geom_solref[g][0]) for g in range(m.ngeom) if m.geom_solref[g][0] < 0
+    )
+    assert 2 * contract.PHYSICS_DT <= tau < 2.01 * contract.PHYSICS_DT
+    data["contact"]["stiffness"] = allowed * 1.01
+    with pytest.raises(ParameterError, match="time constant"):
+        models.build_model("human25", mass=110.0, height=1.92, params=data)
+    with pytest.raises(ParameterError, match=r"body mass -1 kg must be a positive"):
+        models.body_scale(-1.0)
 
 
 def test_embedding_wrench_sign_at_rest():

@@ -40,6 +40,9 @@ rppp_actuators:
 # sole (heel, midfoot, forefoot rows on the foot, one row on the toes), each a
 # linear spring-damper in the normal direction. The mapping of stiffness and damping
 # to MuJoCo's mass-normalised solref/solimp is robian_sim.models.contact.contact_solref.
+# stiffness and damping (robot_foot.contact_damping too) are those of a 25 kg body; another
+# body's points take them x mass / 25 kg, the same contact time constant, sinkage and damping
+# ratio at every body (robian_sim.models.contact.body_scale).
 contact:
   stiffness: 50000.0  # [N/m] per contact point (25 kg on 24 points: 0.20 mm static sinkage)
   damping: 600.0      # [N s/m] per contact point (robian16's sole: robot_foot below)

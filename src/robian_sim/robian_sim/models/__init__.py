@@ -31,7 +31,7 @@ from robian_sim.models.builder import (
     leg_geometry,
     standing_com_height,
 )
-from robian_sim.models.contact import contact_solref, physical_stiffness
+from robian_sim.models.contact import body_scale, contact_solref, physical_stiffness
 from robian_sim.models.geometry import BodyDims, body_dims
 from robian_sim.models.posture import (
     actuator_gains,
@@ -53,6 +53,7 @@ __all__ = [
     "build_model",
     "build_spec",
     "check_inertia",
+    "body_scale",
     "contact_solref",
     "embedding_wrench",
     "export_xml",

@@ -756,14 +756,20 @@ def body_floor_contact(spec: mujoco.MjSpec, data: dict) -> list[str]:
     return bodies
 
 
-def _map_contacts(spec: mujoco.MjSpec, data: dict, robot_foot: bool = False) -> None:
-    """Set every foot sphere's solref/solimp from its body's inverse weight (one compile);
-    robot_foot: robian16's sole plate, damped by robot_foot.contact_damping if given."""
+def _map_contacts(
+    spec: mujoco.MjSpec, data: dict, body_mass: float, robot_foot: bool = False
+) -> None:
+    """Set every foot sphere's solref/solimp from its body's inverse weight (one compile),
+    the file's stiffness and damping scaled to the body of body_mass [kg]
+    (contact.body_scale: the contact's time constant, sinkage and damping ratio those of the
+    shipped body); robot_foot: robian16's sole plate, damped by robot_foot.contact_damping
+    if given."""
     names = contact_geom_names(spec)
     if not names:
         return
     m = _compile(spec)
     c = data["contact"]
+    scale = contact_mod.body_scale(body_mass)
     damping = float(c["damping"])
     if robot_foot and "robot_foot" in data:
         damping = float(data["robot_foot"]["contact_damping"])
@@ -773,13 +779,16 @@ def _map_contacts(spec: mujoco.MjSpec, data: dict, robot_foot: bool = False) -> 
     # robot_foot's comment found for human25's sprung toe
     pros = prosthesis_of(data)
     esr_forefoot = f"{pros['side']}_toes" if pros is not None and pros["kind"] == "esr" else None
-    for n in names:
-        gid = m.geom(n).id
-        body = int(m.geom_bodyid[gid])
-        w = float(m.body_invweight0[body, 0])
+    invweight = {n: float(m.body_invweight0[m.geom_bodyid[m.geom(n).id], 0]) for n in names}
+    # the lightest body's points first: its contact is the fastest, so a stiffness too high
+    # is refused there, with the bound of the whole model in the message (a foot point's,
+    # checked first, allowed 7 times the stiffness that human25's toe points can take)
+    for n in sorted(names, key=lambda n: -invweight[n]):
+        body = int(m.geom_bodyid[m.geom(n).id])
+        w = invweight[n]
         b = float(c["damping"]) if m.body(body).name == esr_forefoot else damping
         solref, solimp = contact_mod.contact_solref(
-            float(c["stiffness"]), b, w, float(c["impedance"]), m.opt.timestep
+            float(c["stiffness"]), b, w, float(c["impedance"]), m.opt.timestep, scale
         )
         g = spec.geom(n)
         g.solref = solref
@@ -872,7 +881,7 @@ def build_spec(
         _human_ranges(spec)
     if kind in ("human25", "robian16"):
         body_floor_contact(spec, data)
-    _map_contacts(spec, data, robot_foot=kind == "robian16")
+    _map_contacts(spec, data, m, robot_foot=kind == "robian16")
     if kind in ("human25", "robian16"):
         check_prosthesis_springs(spec, data)
     return spec

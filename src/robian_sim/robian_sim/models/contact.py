@@ -34,6 +34,26 @@ impratio), so a larger impratio keeps the tangential creep under load small. The
 contact's own natural frequency is
 sqrt(k') [rad/s]; docs/architecture.md, 'Contact model' asks for a time constant of at least two
 physics steps, checked here (1 / sqrt(k') >= 2 dt).
+
+The parameter file's stiffness K and damping B are the reference body's (REFERENCE_MASS_KG,
+the shipped 25 kg); another body's contact points take K and B times body_scale(M) = M /
+REFERENCE_MASS_KG. Why in proportion to the mass, and to nothing else: the de Leva masses
+are fixed fractions of M, so a foot sphere's inverse weight w is exactly proportional to
+1 / M (measured: w M is the same to the last digit at every body of the 40-sample sweep,
+whatever the height), and k' = K w (1 - d) is then the same at every body. So is everything
+the contact's dynamics depend on: its time constant 1 / sqrt(k') (2.04 ms at the shipped
+body and at any other, against the bound of 2 physics steps), its static sinkage M g / (N K)
+(0.20 mm), and with B scaled alike its damping ratio B / (2 sqrt(K m)). A fixed K made the
+contact a mass-normalised spring sqrt(25 / M) times as fast: under 2 steps below 24 kg
+(refused: 4 of the 40 bodies of the sweep, 20-23 kg) and 4.4 times as soft at 110 kg (0.9 mm
+sinkage). A sole material's law (K in proportion to the contact area, H^2, for the same
+sole, or a SLIP leg's relative stiffness K L / (M g) held constant, Farley, Glasheen and
+McMahon 1993, J Exp Biol 185:71-86, i.e. K in proportion to M / H) leaves 1 / sqrt(k') in
+proportion to sqrt(M / K), i.e. to 1 / sqrt(BMI) or sqrt(H): with the reference body 2 %
+above the bound, the light, tall or short bodies of the sweep drop below 2 steps (e.g.
+sqrt(1.0 / 1.1) x 2.04 = 1.95 ms at 1.0 m). The sinkage the spring gives is in any case a
+fraction of a millimetre, far below anything the gait sees; what the model must keep is a
+contact that MuJoCo integrates alike at every body.
 """
 
 from __future__ import annotations
@@ -45,6 +65,19 @@ from robian_sim.params import ParameterError
 #: solimp width [m] and the sigmoid's midpoint and power (unused with dmin = dmax,
 #: given for completeness of the 5-vector).
 SOLIMP_WIDTH = 0.001
+#: The body mass [kg] whose contact points the parameter file's contact.stiffness and
+#: contact.damping describe (the shipped body's; body_scale is exactly 1 there, so that its
+#: models and bags are those before the scaling, bit for bit).
+REFERENCE_MASS_KG = 25.0
+
+
+def body_scale(body_mass: float) -> float:
+    """The factor [-] on the parameter file's contact stiffness and damping for a body of
+    body_mass [kg]: body_mass / REFERENCE_MASS_KG (the module docstring says why).
+    ParameterError for a mass that is not a positive finite number."""
+    if not (math.isfinite(body_mass) and body_mass > 0):
+        raise ParameterError(f"body mass {body_mass:g} kg must be a positive finite number")
+    return body_mass / REFERENCE_MASS_KG
 
 
 def contact_solref(
@@ -53,14 +86,18 @@ def contact_solref(
     invweight: float,
     impedance: float,
     timestep: float,
+    scale: float = 1.0,
 ) -> tuple[list[float], list[float]]:
     """MuJoCo (solref, solimp) of a contact point with physical stiffness and damping.
 
     stiffness: K [N/m]; damping: B [N s/m]; invweight: translational inverse weight
     [1/kg] of the body carrying the contact geom (MjModel.body_invweight0[body, 0]);
     impedance: d in (0, 1), constant; timestep: physics step [s], to check that the
-    contact's time constant 1/sqrt(k') is at least 2 steps. Returns
-    (solref = [-k', -b'], solimp = [d, d, width, 0.5, 2]); see the module docstring.
+    contact's time constant 1/sqrt(k') is at least 2 steps; scale: the body's factor on
+    stiffness and damping (body_scale; 1: they are the point's own). Returns
+    (solref = [-k', -b'], solimp = [d, d, width, 0.5, 2]) of the point's K = scale x stiffness
+    and B = scale x damping; see the module docstring. ParameterError names a bad value and
+    its allowed range (for a stiffness too high, the file's value at this body's scale).
     """
     if not stiffness > 0:
         raise ParameterError(f"contact.stiffness = {stiffness} N/m must be > 0")
@@ -70,15 +107,19 @@ def contact_solref(
         raise ParameterError(f"contact.impedance = {impedance} is outside (0, 1)")
     if not invweight > 0:
         raise ParameterError(f"contact body inverse weight {invweight} 1/kg must be > 0")
-    scale = invweight * (1.0 - impedance)
-    k = stiffness * scale
-    b = damping * scale
+    if not (math.isfinite(scale) and scale > 0):
+        raise ParameterError(f"contact body scale {scale} must be a positive finite number")
+    # scale 1 multiplies by 1.0: the shipped body's solref is the same float as before
+    norm = invweight * (1.0 - impedance)
+    k = stiffness * scale * norm
+    b = damping * scale * norm
     tau = 1.0 / math.sqrt(k)
     if tau < 2.0 * timestep:
+        at = "" if scale == 1.0 else f" (x{scale:.4g} for this body's mass)"
         raise ParameterError(
-            f"contact.stiffness = {stiffness} N/m gives a contact time constant of "
-            f"{tau * 1e3:.3f} ms < 2 timesteps ({2e3 * timestep:.3f} ms); "
-            f"allowed: stiffness <= {1.0 / (4 * timestep**2 * scale):.4g} N/m"
+            f"contact.stiffness = {stiffness:g} N/m{at} gives a contact time "
+            f"constant of {tau * 1e3:.3f} ms < 2 timesteps ({2e3 * timestep:.3f} ms); "
+            f"allowed: stiffness <= {1.0 / (4 * timestep**2 * norm * scale):.4g} N/m"
         )
     return [-k, -b], [impedance, impedance, SOLIMP_WIDTH, 0.5, 2.0]
 
