@@ -221,10 +221,11 @@ def prosthesis_figures(sides: dict[str, SideGait], prosthetic_side: str) -> dict
     }
 
 
-def fall_direction(quat_wxyz, prosthetic_side: str) -> dict:
+def fall_direction(quat_wxyz, prosthetic_side: str | None) -> dict:
     """Which way the pelvis was tilted at the fall: {"forward_deg": its tilt towards +x,
-    "left_deg": towards +y [deg] (REP-103 world axes), "towards": e.g. "backward, to the
-    prosthetic side"}, from the pelvis orientation quaternion (w, x, y, z)."""
+    "left_deg": towards +y [deg] (REP-103 world axes), "towards": e.g. "backward and to the
+    prosthetic side (left)"}, from the pelvis orientation quaternion (w, x, y, z).
+    prosthetic_side None (both legs intact): the side plainly, e.g. "to the left and forward"."""
     w, x, y, z = (float(v) for v in quat_wxyz)
     # the pelvis's up axis in the world (third column of the rotation matrix)
     up = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
@@ -233,8 +234,13 @@ def fall_direction(quat_wxyz, prosthetic_side: str) -> dict:
     sagittal = "forward" if fwd > 0 else "backward"
     lateral_side = "left" if left > 0 else "right"
     which = "prosthetic" if lateral_side == prosthetic_side else "sound"
-    main = sagittal if abs(fwd) >= abs(left) else f"to the {which} side ({lateral_side})"
-    other = f"to the {which} side ({lateral_side})" if abs(fwd) >= abs(left) else sagittal
+    lateral = (
+        f"to the {lateral_side}"
+        if prosthetic_side is None
+        else f"to the {which} side ({lateral_side})"
+    )
+    main = sagittal if abs(fwd) >= abs(left) else lateral
+    other = lateral if abs(fwd) >= abs(left) else sagittal
     return {"forward_deg": fwd, "left_deg": left, "towards": f"{main} and {other}"}
 
 

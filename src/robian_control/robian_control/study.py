@@ -28,6 +28,7 @@ from robian_control.outcome import OutcomeWatch
 from robian_control.study_design import CATEGORICAL, Point, unit_latin_hypercube
 from robian_control.study_trace import (
     SoleTrace,
+    fell_towards,
     prosthesis_figures,
     walk_figures,
 )
@@ -68,7 +69,9 @@ class StudyRow:
     max_slip_mm [mm]: the largest slip of a stance. With a prosthesis in the run's parameter
     file, its figures (study_trace.PROSTHESIS_FIELDS: stances, symmetry indices [%], GRF
     peaks [BW], push-off work [J] and peak ankle power [W] of the prosthetic / sound side,
-    which way it fell); None without one, or where the walk did not give the figure."""
+    which way it fell); None without one, or where the walk did not give the figure;
+    fell_towards, which way the pelvis went at the fall, for every run that fell (without a
+    prosthesis the side plainly, e.g. "to the left and forward")."""
 
     key: str
     value: float | None
@@ -337,7 +340,12 @@ def run_variation(
     stages = load_gait(gait_source, cycles=cycles).stages
     fig = walk_figures(trace.poses(), stages, params, duration)
     side = (params.get(PROSTHESIS_DIM) or {}).get("side", prosthetic_side)
-    pfig = prosthesis_figures(trace, side, watch.fell_at_s) if side else {}
+    # an intact body's fall is named too (which way, for the sweep's explanation of a fall)
+    pfig = (
+        prosthesis_figures(trace, side, watch.fell_at_s)
+        if side
+        else {"fell_towards": fell_towards(trace, watch.fell_at_s)}
+    )
     return StudyRow(
         key, value, watch.fell_at_s, watch.sim_s, float(d[0]), float(d[1]),
         watch.max_tilt_deg, watch.model_mass_kg, time.perf_counter() - t0,
@@ -427,7 +435,7 @@ def format_table(rows: Sequence[StudyRow], labels: Sequence[str] | None = None) 
     units = " " * len(head)
     lines = [
         f"{head}  {'outcome':<16} {'forward':>8} {'lateral':>8} {'tilt':>6} {'mass':>7} "
-        f"{'height':>6} {'mu':>4} {'ZMP ok':>7} {'slip':>6}",
+        f"{'height':>6} {'mu':>4} {'ZMP ok':>7} {'slip':>6}  fell towards",
         f"{units}  {'':<16} {'[m]':>8} {'[m]':>8} {'[deg]':>6} {'[kg]':>7} "
         f"{'[m]':>6} {'':>4} {'[%]':>7} {'[mm]':>6}",
     ]
@@ -436,7 +444,8 @@ def format_table(rows: Sequence[StudyRow], labels: Sequence[str] | None = None) 
         lines.append(
             f"{cell}  {r.outcome:<16} {r.distance_m:>+8.3f} "
             f"{r.lateral_m:>+8.3f} {r.max_tilt_deg:>6.1f} {r.model_mass_kg:>7.2f} "
-            f"{r.height_m:>6.2f} {r.friction:>4.2f} {zmp:>7} {r.max_slip_mm:>6.1f}"
+            f"{r.height_m:>6.2f} {r.friction:>4.2f} {zmp:>7} {r.max_slip_mm:>6.1f}  "
+            f"{r.fell_towards or '-'}"
         )
     stood = sum(r.fell_at_s is None for r in rows[1:])
     lines.append(f"variations standing: {stood} of {len(rows) - 1}")

@@ -200,10 +200,6 @@ def prosthesis_figures(trace: SoleTrace, side: str, fell_at_s: float | None) -> 
     def num(v) -> float | None:
         return None if v is None or not np.isfinite(v) else float(v)
 
-    towards = None
-    if fell_at_s is not None:  # the pelvis at the first fallen tick, as the summary's
-        k = int(np.argmax(poses.t >= fell_at_s))
-        towards = fall_direction(trace.quat[k], side)["towards"]
     return {
         "stances_p": p["stances"],
         "stances_s": s["stances"],
@@ -217,5 +213,18 @@ def prosthesis_figures(trace: SoleTrace, side: str, fell_at_s: float | None) -> 
         "push_off_s_j": num(s["push_off_work_j"]),
         "peak_power_p_w": num(p["peak_ankle_power_w"]),
         "peak_power_s_w": num(s["peak_ankle_power_w"]),
-        "fell_towards": towards,
+        "fell_towards": fell_towards(trace, fell_at_s, side),
     }
+
+
+def fell_towards(trace: SoleTrace, fell_at_s: float | None, side: str | None = None) -> str | None:
+    """Which way the pelvis of a traced run was tilted at its first fallen tick, fell_at_s
+    [s] (prosthesis_gait.fall_direction's "towards", e.g. "to the left and forward"; side:
+    the prosthetic side the lateral is named against, None for an intact body). None when
+    the run stood or has no tick."""
+    if fell_at_s is None or not trace.stamps:
+        return None
+    t = np.asarray(trace.stamps, dtype=np.int64) * 1e-9
+    # the first tick at or after the fall (the run's last one if the fall closed it)
+    k = int(np.argmax(t >= fell_at_s)) if t[-1] >= fell_at_s else len(t) - 1
+    return fall_direction(trace.quat[k], side)["towards"]

@@ -5,6 +5,7 @@ them, and the study's ZMP margin, slip and stability map (one short composed wal
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -16,9 +17,9 @@ from robian_control.evaluation import run_params, summarize, zmp_margins
 from robian_control.pattern.footsteps import WalkParams, plan_footsteps
 from robian_control.pattern.geometry import robian16_geometry
 from robian_control.pattern.retarget import params_from_gait
-from robian_control.study import StudyRow, latin_hypercube, varied_many
+from robian_control.study import StudyRow, format_table, latin_hypercube, varied_many
 from robian_control.study_map import draw_stability_map, friction_bands, varies_body
-from robian_control.study_trace import SoleTrace, walk_figures
+from robian_control.study_trace import SoleTrace, fell_towards, walk_figures
 from robian_control.walk_graph import (
     PLAN_S_PER_CYCLE,
     START_TIMEOUT_S,
@@ -239,6 +240,33 @@ def test_stability_map_is_drawn_with_friction_as_the_marker(tmp_path):
     with pytest.raises(ValueError, match="no run with a body"):
         draw_stability_map([StudyRow("", None, None, 1, 0, 0, 0, 25, 1)], tmp_path / "x.png")
     json.dumps(rows[1].to_dict())  # the JSON rows carry the new fields
+
+
+def test_an_intact_body_s_fall_is_named_by_the_pelvis_at_the_fallen_tick():
+    """fell_towards reads the pelvis orientation at the first tick at or after the fall (the
+    run's last when the fall closed it), the side named plainly for an intact body; the
+    study table prints it."""
+    trace = SoleTrace()
+    a = math.radians(35.0)
+    upright, rolled_right = (1.0, 0.0, 0.0, 0.0), (math.cos(a / 2), math.sin(a / 2), 0.0, 0.0)
+    pitched_fwd = (math.cos(a / 2), 0.0, math.sin(a / 2), 0.0)
+    for i, q in enumerate([upright, upright, rolled_right, pitched_fwd]):
+        trace.stamps.append(i * 2_000_000)  # 2 ms ticks
+        trace.quat.append(np.array(q))
+    assert fell_towards(trace, None) is None  # stood
+    assert fell_towards(trace, 0.004).startswith("to the right and ")
+    assert fell_towards(trace, 0.0035).startswith("to the right and ")  # the tick at or after
+    assert fell_towards(trace, 0.006).startswith("forward and to the")
+    assert fell_towards(trace, 0.1).startswith("forward")  # the last tick
+    assert fell_towards(trace, 0.004, "right").startswith("to the prosthetic side (right) and")
+    rows = [
+        StudyRow("", None, None, 9.0, 1.0, 0.0, 2.0, 25.0, 1.0),
+        StudyRow("body.mass", 75.0, 2.27, 2.27, 0.5, 0.2, 30.2, 75.0, 1.0,
+                 fell_towards="to the left and forward"),
+    ]  # fmt: skip
+    table = format_table(rows).splitlines()
+    assert table[0].endswith("fell towards") and table[3].endswith("to the left and forward")
+    assert table[2].endswith("  -")  # the nominal stood
 
 
 def test_the_sweep_is_a_latin_hypercube_over_the_box_with_the_reference_bodies():
