@@ -52,6 +52,14 @@ LOAD_THRESHOLD_N = 30.0
 LEG_SUFFIXES = tuple(n[len("left_") :] for n in contract.LEG_JOINTS[:6])
 
 
+def leg_servo_kp(model: mujoco.MjModel) -> float:
+    """The leg position servos' stiffness [N m/rad] of a built model (its left ankle pitch
+    actuator's gain: joint_control.leg_kp scaled to the model's body by the builder). The
+    ankle strategy turns a torque into a target offset with it, so it must be the servo the
+    body has, not the file's value for the 25 kg reference body."""
+    return float(model.actuator_gainprm[model.actuator("left_ankle_pitch").id, 0])
+
+
 def _clip(x: float, lo: float, hi: float) -> float:
     """float(np.clip(x, lo, hi)) for a scalar, without numpy's per-call cost (the same
     selection: min(max(x, lo), hi), NaN passes)."""
@@ -747,7 +755,7 @@ def controller_for(
         legs = LegStrategyGains(
             ankle_dcm=ankle_dcm,
             pelvis_attitude=pelvis_attitude,
-            servo_kp=float(params["joint_control"]["leg_kp"]),
+            servo_kp=leg_servo_kp(kinematics.model),
             mass=float(params["body"]["mass"]),
             **(legs_extra or {}),
         )

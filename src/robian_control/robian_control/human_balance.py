@@ -61,6 +61,7 @@ from robian_control.balance import (
     FootKinematics,
     LegStrategyGains,
     PatternReference,
+    leg_servo_kp,
 )
 from robian_control.pattern import retarget
 from robian_control.pattern.footsteps import WalkParams
@@ -368,7 +369,12 @@ class HumanBalanceController:
             strokes={},
             dt=dt,
             enabled=False,  # no moving masses on the manikin
-            legs=LegStrategyGains(ankle_dcm=setup.ankle_dcm, mass=mass, **setup.legs),
+            legs=LegStrategyGains(
+                ankle_dcm=setup.ankle_dcm,
+                mass=mass,
+                servo_kp=leg_servo_kp(kinematics.model),
+                **setup.legs,
+            ),
             **extra,
         )
         self.feet = (

@@ -187,3 +187,19 @@ def test_standing_leg_length_shortens_the_leg_away_from_the_lateral_dcm_error():
     a1 = leg_fk(ref.geometry, "left", base, np.eye(3)[None], q[None])[0][0]
     assert a1 - a0 == pytest.approx([0.0, 0.0, 0.003], abs=1e-6)
     assert core.stand is not None and core.stand.gain == 0.1
+
+
+def test_the_ankle_strategy_takes_the_servo_stiffness_the_body_has():
+    # the ankle DCM law turns its torque into a target offset by the servo's kp: the body's
+    # (joint_control.leg_kp x m h / (25 kg x 1.10 m)), not the file's 1000 N m/rad, for both
+    # controllers (the pattern is not evaluated here: any object stands for it)
+    from robian_control.balance import controller_for
+    from robian_control.human_balance import human_controller
+    from robian_control.walk_params import body_params
+
+    adult = body_params(None, mass=75.0, height=1.78)
+    kp = 1000.0 * 75.0 * 1.78 / (25.0 * 1.1)
+    assert human_controller(BALANCED, leg_laws=object()).legs.servo_kp == 1000.0
+    core = human_controller(BALANCED, params=adult, leg_laws=object())
+    assert core.legs.servo_kp == pytest.approx(kp, rel=1e-12)
+    assert controller_for(adult, object(), 0.002).legs.servo_kp == pytest.approx(kp, rel=1e-12)

@@ -78,6 +78,13 @@ ACTUATOR_KEYS = (
 )
 #: The project's torque cap [N m per kg of body mass] for rotary joints.
 MAX_TORQUE_PER_KG = 2.0
+#: The body [kg], [m] whose values the parameter file's per-body sections hold for: the
+#: joint_control gains and the contact's stiffness and damping (the shipped body, Robian II's
+#: 25 kg / 1.10 m). A model of another body scales them from this one (models.builder,
+#: models.contact), whatever the file's body section says: robian walk --mass / --height
+#: write the walked body into that section.
+REFERENCE_MASS_KG = 25.0
+REFERENCE_HEIGHT_M = 1.1
 
 #: section -> key -> allowed range. Ranges say what is physical (no negative
 #: stiffness, friction at most 1, torque at most MAX_TORQUE_PER_KG).

@@ -352,6 +352,24 @@ def test_a_contact_too_stiff_for_mujoco_is_refused_with_the_allowed_value():
         models.body_scale(-1.0)
 
 
+@pytest.mark.parametrize("kind", ["human25", "robian16"])
+def test_servo_gains_scale_from_the_reference_body_whatever_the_file_says(kind):
+    """joint_control holds for 25 kg / 1.10 m: a body written into the file's body section
+    (robian walk --mass/--height) gets the servos that mass= / height= give it, m h / 27.5
+    kg m times the file's (it got the file's own, 1000 N m/rad at every body)."""
+    kp = load_params()["joint_control"]["leg_kp"]
+    for mass, height in ((20.0, 1.0), (75.0, 1.78)):
+        data = load_params()
+        data["body"] = {"mass": mass, "height": height}
+        by_file = models.build_model(kind, params=data)
+        by_args = models.build_model(kind, mass=mass, height=height)
+        np.testing.assert_array_equal(by_file.actuator_gainprm, by_args.actuator_gainprm)
+        np.testing.assert_array_equal(by_file.actuator_biasprm, by_args.actuator_biasprm)
+        a = by_file.actuator("left_knee_pitch").id
+        assert by_file.actuator_gainprm[a, 0] == pytest.approx(kp * mass * height / 27.5)
+    assert models.build_model(kind).actuator_gainprm[a, 0] == kp  # the shipped body's
+
+
 def test_embedding_wrench_sign_at_rest():
     m_up = upper_part_mass(25.0)
     for kind in ("upper_body", "rppp"):

@@ -73,8 +73,9 @@ robot_foot:
   contact_damping: 1500.0
 
 # Joint PD gains tau = Kp (q_d - q) + Kv (qd_d - qd), realised by MuJoCo position
-# actuators. Values hold for the body section above; a model of another mass m and
-# height h scales them by (m h) / (mass height), as gravity torques scale.
+# actuators. Values hold for the 25 kg / 1.10 m body (params.REFERENCE_MASS_KG and
+# REFERENCE_HEIGHT_M, the shipped body above); a model of another mass m and height h scales
+# them by (m h) / (25 kg x 1.10 m), as gravity torques scale, whatever the body section says.
 # Legs: as the feasibility prototype, docs/experiments/feasibility_prototype.md (kp 1000 worked, kp
 # 400 sagged and fell). Trunk: the same, it carries half the body. Neck and arms carry < 1 kg
 # segments at 25 kg: softer servos, damping ratio about 1 for their inertia.

@@ -55,7 +55,12 @@ from robian_sim.models.landmarks import (
     shoulder_z,
     toe_joint_z,
 )
-from robian_sim.params import ParameterError, rppp_params
+from robian_sim.params import (
+    REFERENCE_HEIGHT_M,
+    REFERENCE_MASS_KG,
+    ParameterError,
+    rppp_params,
+)
 from robian_sim.prosthesis import drive_damping, motor_name, prosthesis_of
 from robian_sim.rppp_model import add_rppp, rppp_actuators, rppp_embedded_spec
 
@@ -600,12 +605,18 @@ def _add_landmarks(
 def _add_actuators(
     spec: mujoco.MjSpec, joints: tuple[str, ...], mass: float, height: float, data: dict
 ) -> None:
-    """Position servos (PD) on joints; gains scaled by (m h)/(m0 h0) from the file's body.
+    """Position servos (PD) on joints of a body of mass [kg] and height [m]; the file's
+    joint_control gains hold for the reference body (params.REFERENCE_MASS_KG,
+    REFERENCE_HEIGHT_M) and are scaled by (m h) / (m0 h0) from it, as gravity torques scale.
     A prosthesis's passive ankle keeps its actuator, in the disabled PASSIVE_ACTUATOR_GROUP."""
     jc, lim = data["joint_control"], data["actuators"]
     pros = prosthesis_of(data)
     passive = f"{pros['side']}_ankle_pitch" if pros is not None else None
-    scale = (mass * height) / (float(data["body"]["mass"]) * float(data["body"]["height"]))
+    # From the reference body, not from the file's body section: robian walk --mass/--height
+    # write the walked body there, and a scale from it was 1 at every body (a 75 kg, 1.78 m
+    # adult stood on the 25 kg body's 1000 N m/rad, below its toppling stiffness m g h of
+    # about 700 N m/rad; built with mass= and height= the same body got 4855 N m/rad).
+    scale = (mass * height) / (REFERENCE_MASS_KG * REFERENCE_HEIGHT_M)
     for jn in joints:
         group = GAIN_GROUP[jn]
         key = jn.split("_", 1)[1] if jn.split("_", 1)[0] in contract.SIDES else jn

@@ -60,15 +60,14 @@ from __future__ import annotations
 
 import math
 
-from robian_sim.params import ParameterError
+from robian_sim.params import REFERENCE_MASS_KG, ParameterError
 
 #: solimp width [m] and the sigmoid's midpoint and power (unused with dmin = dmax,
 #: given for completeness of the 5-vector).
 SOLIMP_WIDTH = 0.001
 #: The body mass [kg] whose contact points the parameter file's contact.stiffness and
-#: contact.damping describe (the shipped body's; body_scale is exactly 1 there, so that its
-#: models and bags are those before the scaling, bit for bit).
-REFERENCE_MASS_KG = 25.0
+#: contact.damping describe (params.REFERENCE_MASS_KG, the shipped body's; body_scale is
+#: exactly 1 there, so that its models and bags are those before the scaling, bit for bit).
 
 
 def body_scale(body_mass: float) -> float:
