@@ -26,7 +26,7 @@ from robian_control.walk_graph import (
     declare_walk,
     start_timeout_s,
 )
-from robian_control.walk_params import body_params, keep_with_bag, write_params
+from robian_control.walk_params import body_params, check_model, keep_with_bag, write_params
 from robian_msgs_py.cli.common import UsageError
 from robian_msgs_py.decoded import read_decoded
 from robian_sim.gait import load_gait
@@ -298,6 +298,16 @@ def test_the_sweep_is_a_latin_hypercube_over_the_box_with_the_reference_bodies()
         varied_many(params, [("body.mass", 75.0)])  # alone at 1.10 m
     with pytest.raises(ValueError, match="n >= 1"):
         latin_hypercube(0)
+
+
+def test_every_body_of_the_40_sample_sweep_builds_with_the_contact_mujoco_can_carry():
+    # robian study --sample 40 checks each body's model before the first walk: at a fixed
+    # 50 kN/m per point 4 bodies of 20-23 kg were refused (time constant under 2 steps)
+    params = load_params()
+    for point in latin_hypercube(40, seed=0):
+        body = varied_many(params, point)
+        for kind in ("human25", "robian16"):
+            check_model(kind, body)
 
 
 def test_a_run_that_ended_early_counts_its_missing_ticks_outside_the_sole():
