@@ -41,19 +41,19 @@ REFERENCE_MASS_KG. Why in proportion to the mass, and to nothing else: the de Le
 are fixed fractions of M, so a foot sphere's inverse weight w is exactly proportional to
 1 / M (measured: w M is the same to the last digit at every body of the 40-sample sweep,
 whatever the height), and k' = K w (1 - d) is then the same at every body. So is everything
-the contact's dynamics depend on: its time constant 1 / sqrt(k') (2.04 ms at the shipped
-body and at any other, against the bound of 2 physics steps), its static sinkage M g / (N K)
-(0.20 mm), and with B scaled alike its damping ratio B / (2 sqrt(K m)). A fixed K made the
-contact a mass-normalised spring sqrt(25 / M) times as fast: under 2 steps below 24 kg
-(refused: 4 of the 40 bodies of the sweep, 20-23 kg) and 4.4 times as soft at 110 kg (0.9 mm
-sinkage). A sole material's law (K in proportion to the contact area, H^2, for the same
-sole, or a SLIP leg's relative stiffness K L / (M g) held constant, Farley, Glasheen and
-McMahon 1993, J Exp Biol 185:71-86, i.e. K in proportion to M / H) leaves 1 / sqrt(k') in
-proportion to sqrt(M / K), i.e. to 1 / sqrt(BMI) or sqrt(H): with the reference body 2 %
-above the bound, the light, tall or short bodies of the sweep drop below 2 steps (e.g.
-sqrt(1.0 / 1.1) x 2.04 = 1.95 ms at 1.0 m). The sinkage the spring gives is in any case a
-fraction of a millimetre, far below anything the gait sees; what the model must keep is a
-contact that MuJoCo integrates alike at every body.
+the contact's dynamics depend on: its time constant 1 / sqrt(k') (on human25's toe points,
+the fastest, 2.04 ms at every body, against the bound of 2 physics steps), its static
+sinkage M g / (N K) (0.20 mm), and with B scaled alike its damping ratio B / (2 sqrt(K m)).
+A fixed K made the contact a mass-normalised spring sqrt(25 / M) times as fast: under 2
+steps below 24 kg (refused: 4 of the 40 bodies of the sweep, 20-23 kg) and 4.4 times as
+soft at 110 kg (0.9 mm sinkage). A sole material's law (K in proportion to the contact
+area, H^2, for the same sole) or a SLIP leg's relative stiffness K L / (M g) held constant
+(Farley, Glasheen and McMahon 1993, J Exp Biol 185:71-86: K in proportion to M / H) leaves
+1 / sqrt(k') in proportion to sqrt(M / K), i.e. to sqrt(BMI) or sqrt(H): with the reference
+body 2 % above the bound, the slim (BMI 15: 0.85 x 2.04 = 1.74 ms) or the short bodies of
+the sweep drop below 2 steps (sqrt(1.0 / 1.1) x 2.04 = 1.95 ms at 1.0 m). The sinkage the
+spring gives is in any case a fraction of a millimetre, far below anything the gait sees;
+what the model must keep is a contact that MuJoCo integrates alike at every body.
 """
 
 from __future__ import annotations
@@ -65,14 +65,13 @@ from robian_sim.params import REFERENCE_MASS_KG, ParameterError
 #: solimp width [m] and the sigmoid's midpoint and power (unused with dmin = dmax,
 #: given for completeness of the 5-vector).
 SOLIMP_WIDTH = 0.001
-#: The body mass [kg] whose contact points the parameter file's contact.stiffness and
-#: contact.damping describe (params.REFERENCE_MASS_KG, the shipped body's; body_scale is
-#: exactly 1 there, so that its models and bags are those before the scaling, bit for bit).
 
 
 def body_scale(body_mass: float) -> float:
     """The factor [-] on the parameter file's contact stiffness and damping for a body of
-    body_mass [kg]: body_mass / REFERENCE_MASS_KG (the module docstring says why).
+    body_mass [kg]: body_mass / REFERENCE_MASS_KG (params: the shipped 25 kg, whose values the
+    file gives; exactly 1 there, so that its models and bags stay bit for bit as they were;
+    the module docstring says why the mass).
     ParameterError for a mass that is not a positive finite number."""
     if not (math.isfinite(body_mass) and body_mass > 0):
         raise ParameterError(f"body mass {body_mass:g} kg must be a positive finite number")
