@@ -61,6 +61,7 @@ from robian_control.balance import (
     FootKinematics,
     LegStrategyGains,
     PatternReference,
+    leg_servo_kp,
     prosthesis_balance,
 )
 from robian_control.pattern import retarget
@@ -379,7 +380,11 @@ class HumanBalanceController:
             dt=dt,
             enabled=False,  # no moving masses on the manikin
             legs=LegStrategyGains(
-                ankle_dcm=setup.ankle_dcm, mass=mass, **setup.legs, **(prosthesis or {})
+                ankle_dcm=setup.ankle_dcm,
+                mass=mass,
+                servo_kp=leg_servo_kp(kinematics.model),
+                **setup.legs,
+                **(prosthesis or {}),
             ),
             **extra,
         )

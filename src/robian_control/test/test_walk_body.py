@@ -5,6 +5,7 @@ them, and the study's ZMP margin, slip and stability map (one short composed wal
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -16,16 +17,16 @@ from robian_control.evaluation import run_params, summarize, zmp_margins
 from robian_control.pattern.footsteps import WalkParams, plan_footsteps
 from robian_control.pattern.geometry import robian16_geometry
 from robian_control.pattern.retarget import params_from_gait
-from robian_control.study import StudyRow, latin_hypercube, varied_many
+from robian_control.study import StudyRow, format_table, latin_hypercube, varied_many
 from robian_control.study_map import draw_stability_map, friction_bands, varies_body
-from robian_control.study_trace import SoleTrace, walk_figures
+from robian_control.study_trace import SoleTrace, fell_towards, walk_figures
 from robian_control.walk_graph import (
     PLAN_S_PER_CYCLE,
     START_TIMEOUT_S,
     declare_walk,
     start_timeout_s,
 )
-from robian_control.walk_params import body_params, keep_with_bag, write_params
+from robian_control.walk_params import body_params, check_model, keep_with_bag, write_params
 from robian_msgs_py.cli.common import UsageError
 from robian_msgs_py.decoded import read_decoded
 from robian_sim.gait import load_gait
@@ -54,14 +55,27 @@ def test_walk_refuses_a_bad_body_or_schedule_before_anything_starts(tmp_path, ar
     assert not (tmp_path / "bag").exists() and not (tmp_path / "bag.logs").exists()
 
 
-def test_a_body_the_contact_model_cannot_carry_is_refused_before_the_walk(tmp_path):
-    # 20 kg, 1.00 m: the shipped 50 kN/m per contact point is too stiff for its light foot
-    # (the contact's time constant under 2 physics steps), which only the built model says
+def test_a_contact_the_model_cannot_carry_is_refused_before_the_walk(tmp_path):
+    # 20 kg, 1.00 m: refused at the shipped 50 kN/m before the contact followed the body
+    # mass (its light foot's time constant 1.83 ms); now its points take 40 kN/m and walk
     argv = ["--scenario", "human", "--mass", "20", "--height", "1.0"]
-    with pytest.raises(UsageError, match=r"time constant of 1.8\d+ ms < 2 .*stiffness <= "):
+    args = cli_walk.parse_args([*argv, "--out", str(tmp_path / "light")])
+    assert args.body["body"] == {"mass": 20.0, "height": 1.0}
+    # 60 kN/m (at 25 kg; x0.8 here) is too stiff for MuJoCo at any body (2 physics steps),
+    # which only the built model says
+    data = load_params()
+    data["contact"]["stiffness"] = 60000.0
+    stiff = tmp_path / "stiff.yaml"
+    stiff.write_text(yaml.safe_dump(data))
+    argv += ["--params", str(stiff)]
+    with pytest.raises(UsageError, match=r"60000 N/m \(x0.8 for this body's mass\) gives a "):
         cli_walk.parse_args([*argv, "--out", str(tmp_path / "bag")])
+    with pytest.raises(UsageError, match=r"time constant of 1.8\d+ ms < 2 .*stiffness <= 5"):
+        cli_walk.parse_args([*argv, "--out", str(tmp_path / "bag")])
+    assert not (tmp_path / "bag").exists()
+    study = ["--scenario", "human", "--params", str(stiff), "--vary", "body.mass=20"]
     with pytest.raises(UsageError, match=r"time constant"):
-        cli_study.main(["--scenario", "human", "--vary", "body.mass=20", "--height", "1.0"], "s")
+        cli_study.main([*study, "--height", "1.0"], "s")
 
 
 def test_walk_refuses_a_parameter_file_with_a_value_out_of_range(tmp_path):
@@ -228,6 +242,33 @@ def test_stability_map_is_drawn_with_friction_as_the_marker(tmp_path):
     json.dumps(rows[1].to_dict())  # the JSON rows carry the new fields
 
 
+def test_an_intact_body_s_fall_is_named_by_the_pelvis_at_the_fallen_tick():
+    """fell_towards reads the pelvis orientation at the first tick at or after the fall (the
+    run's last when the fall closed it), the side named plainly for an intact body; the
+    study table prints it."""
+    trace = SoleTrace()
+    a = math.radians(35.0)
+    upright, rolled_right = (1.0, 0.0, 0.0, 0.0), (math.cos(a / 2), math.sin(a / 2), 0.0, 0.0)
+    pitched_fwd = (math.cos(a / 2), 0.0, math.sin(a / 2), 0.0)
+    for i, q in enumerate([upright, upright, rolled_right, pitched_fwd]):
+        trace.stamps.append(i * 2_000_000)  # 2 ms ticks
+        trace.quat.append(np.array(q))
+    assert fell_towards(trace, None) is None  # stood
+    assert fell_towards(trace, 0.004).startswith("to the right and ")
+    assert fell_towards(trace, 0.0035).startswith("to the right and ")  # the tick at or after
+    assert fell_towards(trace, 0.006).startswith("forward and to the")
+    assert fell_towards(trace, 0.1).startswith("forward")  # the last tick
+    assert fell_towards(trace, 0.004, "right").startswith("to the prosthetic side (right) and")
+    rows = [
+        StudyRow("", None, None, 9.0, 1.0, 0.0, 2.0, 25.0, 1.0),
+        StudyRow("body.mass", 75.0, 2.27, 2.27, 0.5, 0.2, 30.2, 75.0, 1.0,
+                 fell_towards="to the left and forward"),
+    ]  # fmt: skip
+    table = format_table(rows).splitlines()
+    assert table[0].endswith("fell towards") and table[3].endswith("to the left and forward")
+    assert table[2].endswith("  -")  # the nominal stood
+
+
 def test_the_sweep_is_a_latin_hypercube_over_the_box_with_the_reference_bodies():
     n = 40
     samples = latin_hypercube(n, seed=0)
@@ -257,6 +298,16 @@ def test_the_sweep_is_a_latin_hypercube_over_the_box_with_the_reference_bodies()
         varied_many(params, [("body.mass", 75.0)])  # alone at 1.10 m
     with pytest.raises(ValueError, match="n >= 1"):
         latin_hypercube(0)
+
+
+def test_every_body_of_the_40_sample_sweep_builds_with_the_contact_mujoco_can_carry():
+    # robian study --sample 40 checks each body's model before the first walk: at a fixed
+    # 50 kN/m per point 4 bodies of 20-23 kg were refused (time constant under 2 steps)
+    params = load_params()
+    for point in latin_hypercube(40, seed=0):
+        body = varied_many(params, point)
+        for kind in ("human25", "robian16"):
+            check_model(kind, body)
 
 
 def test_a_run_that_ended_early_counts_its_missing_ticks_outside_the_sole():

@@ -40,6 +40,9 @@ rppp_actuators:
 # sole (heel, midfoot, forefoot rows on the foot, one row on the toes), each a
 # linear spring-damper in the normal direction. The mapping of stiffness and damping
 # to MuJoCo's mass-normalised solref/solimp is robian_sim.models.contact.contact_solref.
+# stiffness and damping (robot_foot.contact_damping too) are those of a 25 kg body; another
+# body's points take them x mass / 25 kg, the same contact time constant, sinkage and damping
+# ratio at every body (robian_sim.models.contact.body_scale).
 contact:
   stiffness: 50000.0  # [N/m] per contact point (25 kg on 24 points: 0.20 mm static sinkage)
   damping: 600.0      # [N s/m] per contact point (robian16's sole: robot_foot below)
@@ -70,8 +73,9 @@ robot_foot:
   contact_damping: 1500.0
 
 # Joint PD gains tau = Kp (q_d - q) + Kv (qd_d - qd), realised by MuJoCo position
-# actuators. Values hold for the body section above; a model of another mass m and
-# height h scales them by (m h) / (mass height), as gravity torques scale.
+# actuators. Values hold for the 25 kg / 1.10 m body (params.REFERENCE_MASS_KG and
+# REFERENCE_HEIGHT_M, the shipped body above); a model of another mass m and height h scales
+# them by (m h) / (25 kg x 1.10 m), as gravity torques scale, whatever the body section says.
 # Legs: as the feasibility prototype, docs/experiments/feasibility_prototype.md (kp 1000 worked, kp
 # 400 sagged and fell). Trunk: the same, it carries half the body. Neck and arms carry < 1 kg
 # segments at 25 kg: softer servos, damping ratio about 1 for their inertia.

@@ -55,7 +55,12 @@ from robian_sim.models.landmarks import (
     shoulder_z,
     toe_joint_z,
 )
-from robian_sim.params import ParameterError, rppp_params
+from robian_sim.params import (
+    REFERENCE_HEIGHT_M,
+    REFERENCE_MASS_KG,
+    ParameterError,
+    rppp_params,
+)
 from robian_sim.prosthesis import drive_damping, motor_name, prosthesis_of
 from robian_sim.rppp_model import add_rppp, rppp_actuators, rppp_embedded_spec
 
@@ -600,12 +605,18 @@ def _add_landmarks(
 def _add_actuators(
     spec: mujoco.MjSpec, joints: tuple[str, ...], mass: float, height: float, data: dict
 ) -> None:
-    """Position servos (PD) on joints; gains scaled by (m h)/(m0 h0) from the file's body.
+    """Position servos (PD) on joints of a body of mass [kg] and height [m]; the file's
+    joint_control gains hold for the reference body (params.REFERENCE_MASS_KG,
+    REFERENCE_HEIGHT_M) and are scaled by (m h) / (m0 h0) from it, as gravity torques scale.
     A prosthesis's passive ankle keeps its actuator, in the disabled PASSIVE_ACTUATOR_GROUP."""
     jc, lim = data["joint_control"], data["actuators"]
     pros = prosthesis_of(data)
     passive = f"{pros['side']}_ankle_pitch" if pros is not None else None
-    scale = (mass * height) / (float(data["body"]["mass"]) * float(data["body"]["height"]))
+    # From the reference body, not from the file's body section: robian walk --mass/--height
+    # write the walked body there, and a scale from it was 1 at every body (a 75 kg, 1.78 m
+    # adult stood on the 25 kg body's 1000 N m/rad, below its toppling stiffness m g h of
+    # about 700 N m/rad; built with mass= and height= the same body got 4855 N m/rad).
+    scale = (mass * height) / (REFERENCE_MASS_KG * REFERENCE_HEIGHT_M)
     for jn in joints:
         group = GAIN_GROUP[jn]
         key = jn.split("_", 1)[1] if jn.split("_", 1)[0] in contract.SIDES else jn
@@ -756,14 +767,20 @@ def body_floor_contact(spec: mujoco.MjSpec, data: dict) -> list[str]:
     return bodies
 
 
-def _map_contacts(spec: mujoco.MjSpec, data: dict, robot_foot: bool = False) -> None:
-    """Set every foot sphere's solref/solimp from its body's inverse weight (one compile);
-    robot_foot: robian16's sole plate, damped by robot_foot.contact_damping if given."""
+def _map_contacts(
+    spec: mujoco.MjSpec, data: dict, body_mass: float, robot_foot: bool = False
+) -> None:
+    """Set every foot sphere's solref/solimp from its body's inverse weight (one compile),
+    the file's stiffness and damping scaled to the body of body_mass [kg]
+    (contact.body_scale: the contact's time constant, sinkage and damping ratio those of the
+    shipped body); robot_foot: robian16's sole plate, damped by robot_foot.contact_damping
+    if given."""
     names = contact_geom_names(spec)
     if not names:
         return
     m = _compile(spec)
     c = data["contact"]
+    scale = contact_mod.body_scale(body_mass)
     damping = float(c["damping"])
     if robot_foot and "robot_foot" in data:
         damping = float(data["robot_foot"]["contact_damping"])
@@ -773,13 +790,16 @@ def _map_contacts(spec: mujoco.MjSpec, data: dict, robot_foot: bool = False) -> 
     # robot_foot's comment found for human25's sprung toe
     pros = prosthesis_of(data)
     esr_forefoot = f"{pros['side']}_toes" if pros is not None and pros["kind"] == "esr" else None
-    for n in names:
-        gid = m.geom(n).id
-        body = int(m.geom_bodyid[gid])
-        w = float(m.body_invweight0[body, 0])
+    invweight = {n: float(m.body_invweight0[m.geom_bodyid[m.geom(n).id], 0]) for n in names}
+    # the lightest body's points first: its contact is the fastest, so a stiffness too high
+    # is refused there, with the bound of the whole model in the message (a foot point's,
+    # checked first, allowed 7 times the stiffness that human25's toe points can take)
+    for n in sorted(names, key=lambda n: -invweight[n]):
+        body = int(m.geom_bodyid[m.geom(n).id])
+        w = invweight[n]
         b = float(c["damping"]) if m.body(body).name == esr_forefoot else damping
         solref, solimp = contact_mod.contact_solref(
-            float(c["stiffness"]), b, w, float(c["impedance"]), m.opt.timestep
+            float(c["stiffness"]), b, w, float(c["impedance"]), m.opt.timestep, scale
         )
         g = spec.geom(n)
         g.solref = solref
@@ -872,7 +892,7 @@ def build_spec(
         _human_ranges(spec)
     if kind in ("human25", "robian16"):
         body_floor_contact(spec, data)
-    _map_contacts(spec, data, robot_foot=kind == "robian16")
+    _map_contacts(spec, data, m, robot_foot=kind == "robian16")
     if kind in ("human25", "robian16"):
         check_prosthesis_springs(spec, data)
     return spec
