@@ -87,7 +87,10 @@ class PlanOptions:
     lift-off and before the touchdown (a pair: (after the lift-off, before the
     touchdown)) (a stance leg bent away from the IK moves the body
     off the plan: every blend of the stance legs measured fell, docs/architecture.md,
-    "Legs closer to the human laws").
+    "Legs closer to the human laws"); swing_ankle_clearance: each swinging ankle moved
+    toward the human ankle law as far as the sole stays this high [m] above the ground
+    (clear_swing_ankle; None: the IK's ankle), over the first swing_ankle_until share of
+    each swing (the toe-off plantarflexion is what the ankle's r is made of).
     """
 
     dt: float = 0.005
@@ -104,6 +107,8 @@ class PlanOptions:
     human_blend_ramp: float = 0.3
     human_blend_swing_only: bool = False
     human_blend_swing_ramp: float | tuple[float, float] = 0.1
+    swing_ankle_clearance: float | None = None
+    swing_ankle_until: float = 0.5
 
     def __post_init__(self) -> None:
         if len(self.human_blend) != 3 or not all(0.0 <= w <= 1.0 for w in self.human_blend):
@@ -113,6 +118,15 @@ class PlanOptions:
             )
         if self.human_blend_ramp <= 0.0:
             raise PatternError(f"human_blend_ramp must be > 0 s, got {self.human_blend_ramp!r}")
+        if self.swing_ankle_clearance is not None and not 0.0 < self.swing_ankle_clearance <= 0.1:
+            raise PatternError(
+                "swing_ankle_clearance must be in (0, 0.1] m or None, got "
+                f"{self.swing_ankle_clearance!r}"
+            )
+        if not 0.0 < self.swing_ankle_until <= 1.0:
+            raise PatternError(
+                f"swing_ankle_until must be in (0, 1] of the swing, got {self.swing_ankle_until!r}"
+            )
         ramps = np.atleast_1d(np.asarray(self.human_blend_swing_ramp, dtype=float))
         if ramps.shape not in ((1,), (2,)) or not np.all(ramps > 0.0):
             raise PatternError(
@@ -498,11 +512,17 @@ def _blend_from(
 #: "Legs closer to the human laws"): hip r 0.85 -> 0.95, knee r 0.52 -> 0.90, still standing,
 #: ZMP >= 10 mm inside the soles 95 -> 96 % of the cycles. The touchdown ramp sets the hip
 #: and the balance: 0.16 s and shorter, a 30 kg body falls; a blend of the stance legs falls.
+#: Over the first half of each swing the ankle moves toward the human one as far as the sole
+#: stays 20 mm up (clear_swing_ankle): ankle r -0.03 -> 0.27, the rest unchanged; with 30 mm
+#: the sole strikes the ground in mid-swing (the walk is chaotic there), 15 mm touches it
+#: just after the lift-off.
 WALK_OPTIONS = PlanOptions(
     knee_min=math.radians(6.5),
     human_blend=(1.0, 1.0, 0.0),
     human_blend_swing_only=True,
     human_blend_swing_ramp=(0.15, 0.18),
+    swing_ankle_clearance=0.020,
+    swing_ankle_until=0.5,
 )
 
 
@@ -550,6 +570,96 @@ def blend_human(
             col = 6 * side_i + j
             h = qh[:, names.index(f"{side}_{jn}")]
             q[live, col] += w * sl * (h - q[live, col])
+    return q
+
+
+#: Plan samples (5 ms each) either side over which the swing ankle's share is eroded and
+#: averaged (clear_swing_ankle): it never exceeds a neighbour's limit, and it has no steps.
+_ERODE = 2
+
+
+def sole_heights(
+    geom: LegGeometry, side: str, pelvis: np.ndarray, q_leg: np.ndarray
+) -> np.ndarray:
+    """(N, 2) heights [m] of the sole's toe and heel edges (its sagittal ends, on the
+    centre line) of one leg with angles q_leg (N, 6) [rad] under an upright pelvis (N, 3)."""
+    n = len(pelvis)
+    eye = np.broadcast_to(np.eye(3), (n, 3, 3))
+    ankle, rf = leg_fk(geom, side, pelvis, eye, q_leg)
+    out = np.empty((n, 2))
+    for k, dx in enumerate((geom.foot_length / 2, -geom.foot_length / 2)):
+        corner = np.array([geom.foot_center_x + dx, 0.0, -geom.ankle_height])
+        out[:, k] = ankle[:, 2] + rf[:, 2, :] @ corner
+    return out
+
+
+def clear_swing_ankle(
+    t: np.ndarray,
+    q: np.ndarray,
+    gait: Any,
+    stages: tuple[tuple[str, float, float], ...],
+    pelvis: np.ndarray,
+    feet: dict[str, FootTrajectory],
+    geom: LegGeometry,
+    clearance: float,
+    ramp_s: float,
+    until: float = 0.5,
+) -> np.ndarray:
+    """q (N, 12) [rad] with each swinging ankle moved toward the human ankle law as far as
+    the sole stays clearance [m] above the ground, per plan sample (a one-variable
+    constrained least squares: the share w in [0, 1], on a 0.05 grid, of q_human - q, the
+    largest that keeps both sole ends that high, or no lower than the plan's own), eroded
+    and averaged over +/- _ERODE samples so that it never exceeds a neighbour's limit;
+    over the established cycles (ramped over ramp_s [s]) and the first share until of
+    each swing (ramped out over 0.05 s), 0 in stance. The foot leaves and lands where the
+    plan puts it: at the lift-off the toe is on the ground, so the share is 0 there.
+
+    Why: the ankle's r is made of the early swing, where the human ankle plantarflexes to
+    +12 deg while the IK's keeps -20 (docs/architecture.md, "The ankle: what its r is made
+    of"); the human hip and knee of the swing blend already lift the sole there."""
+    if gait is None:
+        raise PatternError("swing_ankle_clearance needs the human laws (gait), got None")
+    c0, c1 = next((a, b) for name, a, b in stages if name == "cycles")
+    cyc = np.clip(np.minimum((t - (c0 - ramp_s)) / ramp_s, (c1 + ramp_s - t) / ramp_s), 0, 1)
+    cyc = smoothstep(cyc)
+    names = list(gait.joint_names)
+    q = q.copy()
+    grid = np.linspace(0.0, 1.0, 21)
+    for side_i, side in enumerate(("left", "right")):
+        live = np.flatnonzero(~feet[side].contact & (cyc > 0))
+        if len(live) == 0:
+            continue
+        col = 6 * side_i + SAGITTAL["ankle_pitch"]
+        h = np.array(
+            [gait.evaluate(float(x))[0][names.index(f"{side}_ankle_pitch")] for x in t[live]]
+        )
+        leg = q[live, 6 * side_i : 6 * side_i + 6]
+        floor = np.minimum(sole_heights(geom, side, pelvis[live], leg), clearance)
+        share = np.zeros(len(live))
+        alive = np.ones(len(live), dtype=bool)  # every smaller share kept the sole up
+        for w in grid[1:]:
+            trial = leg.copy()
+            trial[:, 4] += w * (h - trial[:, 4])
+            ok = np.all(sole_heights(geom, side, pelvis[live], trial) >= floor - 1e-9, axis=1)
+            alive &= ok
+            share[alive] = w
+        full = np.zeros(len(t))
+        full[live] = share
+        k = _ERODE
+        pad = np.r_[np.zeros(k), full, np.zeros(k)]
+        win = np.lib.stride_tricks.sliding_window_view(pad, 2 * k + 1)
+        eroded = win.min(axis=1)
+        pad = np.r_[np.zeros(k), eroded, np.zeros(k)]
+        smooth = np.lib.stride_tricks.sliding_window_view(pad, 2 * k + 1).mean(axis=1)
+        wgt = smooth[live] * cyc[live]
+        # ramped out (over 0.05 s) by the share `until` of each swing
+        d = np.diff(np.concatenate([[0], (~feet[side].contact).astype(int), [0]]))
+        early = np.zeros(len(t))
+        for a, b in zip(np.where(d == 1)[0], np.where(d == -1)[0], strict=True):
+            t_out = t[a] + until * (t[b - 1] - t[a])
+            early[a:b] = smoothstep((t_out - t[a:b]) / 0.05 + 1.0)
+        wgt = wgt * early[live]
+        q[live, col] += wgt * (h - q[live, col])
     return q
 
 
@@ -675,6 +785,20 @@ def retarget(
             opts.human_blend_ramp,
             swing=swing,
             swing_ramp_s=opts.human_blend_swing_ramp,
+        )
+        com_act = model.com(pelvis, q)
+    if opts.swing_ankle_clearance is not None:
+        q = clear_swing_ankle(
+            t,
+            q,
+            gait,
+            stages,
+            pelvis,
+            feet,
+            geom,
+            opts.swing_ankle_clearance,
+            opts.human_blend_ramp,
+            opts.swing_ankle_until,
         )
         com_act = model.com(pelvis, q)
     if start_posture is not None:
