@@ -458,3 +458,58 @@ def test_swing_window_ramps_in_and_out_over_their_own_times():
         PatternError, match=r"human_blend_swing_ramp must be > 0 s.*\(0\.1, 0\.0\)"
     ):
         PlanOptions(human_blend_swing_ramp=(0.1, 0.0))
+
+
+def test_swing_ankle_follows_the_human_law_only_where_the_sole_clears_the_ground(gait):
+    """clear_swing_ankle: only the swinging ankles change, in the first half of the swings
+    of the cycles; there both sole ends stay 20 mm up (or no lower than the plan's own) and
+    the ankle moves toward the human law (its r against it rises); a bad clearance is
+    refused with its value. On the walk's swing blend (the human hip and knee lift the sole
+    that the plain retargeting's IK keeps low), the walk's pattern is that blend plus this."""
+    from dataclasses import replace
+
+    from robian_control.pattern.retarget import (
+        SAGITTAL,
+        WALK_OPTIONS,
+        clear_swing_ankle,
+        sole_heights,
+    )
+
+    pattern = retarget(gait=gait, options=replace(WALK_OPTIONS, swing_ankle_clearance=None))
+    t, q, g = pattern.t, pattern.q, pattern.geometry
+    out = clear_swing_ankle(
+        t, q, gait, pattern.stages, pattern.pelvis, pattern.feet, g, 0.020, 0.3, 0.5
+    )
+    names = list(gait.joint_names)
+    c0, c1 = next((a, b) for name, a, b in pattern.stages if name == "cycles")
+    cyc = (t >= c0) & (t < c1)
+    for i, side in enumerate(("left", "right")):
+        ankle = 6 * i + SAGITTAL["ankle_pitch"]
+        others = [c for c in range(12) if c % 6 != SAGITTAL["ankle_pitch"]]
+        assert np.array_equal(out[:, others], q[:, others])
+        stance = pattern.feet[side].contact
+        assert np.array_equal(out[stance, ankle], q[stance, ankle])
+        legs = slice(6 * i, 6 * i + 6)
+        before = sole_heights(g, side, pattern.pelvis, q[:, legs])
+        after = sole_heights(g, side, pattern.pelvis, out[:, legs])
+        moved = np.abs(out[:, ankle] - q[:, ankle]) > 1e-9
+        assert moved.sum() > 20  # the blend did something
+        floor = np.minimum(before, 0.020)
+        # the share is eroded and averaged between grid points: within 1 mm of the floor
+        assert np.all(after[moved] >= floor[moved] - 1e-3)
+        human = np.array(
+            [gait.evaluate(float(x))[0][names.index(f"{side}_ankle_pitch")] for x in t]
+        )
+        r0 = np.corrcoef(q[cyc, ankle], human[cyc])[0, 1]
+        r1 = np.corrcoef(out[cyc, ankle], human[cyc])[0, 1]
+        assert r1 > r0 + 0.1, (side, r0, r1)
+        assert np.all(
+            np.abs(out[moved, ankle] - human[moved])
+            <= np.abs(q[moved, ankle] - human[moved]) + 1e-12
+        )
+    # the walk's pattern: the same, but for the start posture's blend (before the cycles)
+    walk = retarget(gait=gait, options=WALK_OPTIONS)
+    late = t >= c0 - 0.3
+    assert np.array_equal(walk.q[late], out[late])
+    with pytest.raises(PatternError, match=r"swing_ankle_clearance must be .* got 0\.5"):
+        PlanOptions(swing_ankle_clearance=0.5)

@@ -26,6 +26,9 @@ def test_default_walk_stands_the_whole_schedule_and_stops():
     hl = r.human_likeness
     assert hl["hip_pitch"]["corr"] >= 0.94 and hl["hip_pitch"]["rms_deg"] <= 8.0, hl
     assert hl["knee_pitch"]["corr"] >= 0.85 and hl["knee_pitch"]["rms_deg"] <= 9.0, hl
+    # the swinging ankle copies the human's where the sole clears the ground (the IK's
+    # ankle: r -0.03, 15 deg RMS; measured 0.27, 11.3 deg; the goal, 0.70, is not met)
+    assert hl["ankle_pitch"]["corr"] >= 0.2 and hl["ankle_pitch"]["rms_deg"] <= 12.5, hl
     # the stroke-aware law keeps the commands inside the strokes (a saturating law: 62 %
     # of the 3,500 ticks clamped; measured 0): at most 2 %
     assert r.clamped_ticks <= 0.02 * 3500, r.clamped_ticks
