@@ -615,8 +615,9 @@ def clear_swing_ankle(
     plan puts it: at the lift-off the toe is on the ground, so the share is 0 there.
 
     Why: the ankle's r is made of the early swing, where the human ankle plantarflexes to
-    +12 deg while the IK's keeps -20 (docs/architecture.md, "The ankle: what its r is made
-    of"); the human hip and knee of the swing blend already lift the sole there."""
+    +12 deg while the IK's keeps -20 (docs/architecture.md,
+    "The ankle: what its r is made of"); the swing blend's human hip and knee already lift
+    the sole there."""
     if gait is None:
         raise PatternError("swing_ankle_clearance needs the human laws (gait), got None")
     c0, c1 = next((a, b) for name, a, b in stages if name == "cycles")
