@@ -471,11 +471,17 @@ def test_swing_ankle_follows_the_human_law_only_where_the_sole_clears_the_ground
     from robian_control.pattern.retarget import (
         SAGITTAL,
         WALK_OPTIONS,
+        WALK_PARAMS,
         clear_swing_ankle,
+        params_from_gait,
         sole_heights,
+        walk_pattern,
     )
 
-    pattern = retarget(gait=gait, options=replace(WALK_OPTIONS, swing_ankle_clearance=None))
+    params = params_from_gait(gait, robian16_geometry(), WALK_PARAMS)
+    pattern = retarget(
+        gait=gait, params=params, options=replace(WALK_OPTIONS, swing_ankle_clearance=None)
+    )
     t, q, g = pattern.t, pattern.q, pattern.geometry
     out = clear_swing_ankle(
         t, q, gait, pattern.stages, pattern.pelvis, pattern.feet, g, 0.020, 0.3, 0.5
@@ -508,7 +514,7 @@ def test_swing_ankle_follows_the_human_law_only_where_the_sole_clears_the_ground
             <= np.abs(q[moved, ankle] - human[moved]) + 1e-12
         )
     # the walk's pattern: the same, but for the start posture's blend (before the cycles)
-    walk = retarget(gait=gait, options=WALK_OPTIONS)
+    walk = walk_pattern(gait)
     late = t >= c0 - 0.3
     assert np.array_equal(walk.q[late], out[late])
     with pytest.raises(PatternError, match=r"swing_ankle_clearance must be .* got 0\.5"):

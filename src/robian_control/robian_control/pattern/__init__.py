@@ -11,6 +11,7 @@ from robian_control.pattern.geometry import LegGeometry, PatternError, robian16_
 from robian_control.pattern.plot import plot_pattern as _plot
 from robian_control.pattern.retarget import (
     WALK_OPTIONS,
+    WALK_PARAMS,
     PlanOptions,
     RetargetedPattern,
     human_likeness,
@@ -35,6 +36,7 @@ __all__ = [
     "retarget",
     "robian16_geometry",
     "WALK_OPTIONS",
+    "WALK_PARAMS",
     "walk_pattern",
     "zmp_margins",
 ]

@@ -526,9 +526,22 @@ WALK_OPTIONS = PlanOptions(
 )
 
 
+#: The walk's parameters before the human laws cap them (params_from_gait's base): the heel
+#: rises to 35 deg at the toe-off (WalkParams' 20; the human foot's 50-60). With the swing
+#: ankle's clearance blend the higher heel leaves the early swing's ankle more room: ankle r
+#: 0.27 -> 0.35, stance knee 34.3 -> 33.0 deg, hip r 0.951 -> 0.952, knee r 0.89 -> 0.91;
+#: the price: ZMP share 96 -> 94 % of the cycles, 1.20 -> 1.19 m (docs/architecture.md,
+#: "The stance legs and the swing ankle, as optimisations").
+WALK_PARAMS = WalkParams(toe_off_pitch=math.radians(35.0))
+
+
 def walk_pattern(gait: Any) -> RetargetedPattern:
-    """The walk's retargeted pattern of the human laws gait (retarget with WALK_OPTIONS)."""
-    return retarget(gait, options=WALK_OPTIONS)
+    """The walk's retargeted pattern of the human laws gait (retarget with WALK_OPTIONS,
+    its parameters from gait on WALK_PARAMS)."""
+    params = (
+        WALK_PARAMS if gait is None else params_from_gait(gait, robian16_geometry(), WALK_PARAMS)
+    )
+    return retarget(gait, params=params, options=WALK_OPTIONS)
 
 
 def blend_human(
