@@ -527,12 +527,13 @@ WALK_OPTIONS = PlanOptions(
 
 
 #: The walk's parameters before the human laws cap them (params_from_gait's base): the heel
-#: rises to 35 deg at the toe-off (WalkParams' 20; the human foot's 50-60). With the swing
+#: rises to 30 deg at the toe-off (WalkParams' 20; the human foot's 50-60). With the swing
 #: ankle's clearance blend the higher heel leaves the early swing's ankle more room: ankle r
-#: 0.27 -> 0.35, stance knee 34.3 -> 33.0 deg, hip r 0.951 -> 0.952, knee r 0.89 -> 0.91;
-#: the price: ZMP share 96 -> 94 % of the cycles, 1.20 -> 1.19 m (docs/architecture.md,
+#: 0.27 -> 0.30, stance knee 34.3 -> 33.3 deg, hip r 0.951 -> 0.952, knee r 0.89 -> 0.91;
+#: the price: ZMP share 96 -> 94 % of the cycles. 35 deg gets ankle r 0.35 and 33.0 deg,
+#: but a 26.9 kg / 1.31 m body falls in its tenth cycle with it (docs/architecture.md,
 #: "The stance legs and the swing ankle, as optimisations").
-WALK_PARAMS = WalkParams(toe_off_pitch=math.radians(35.0))
+WALK_PARAMS = WalkParams(toe_off_pitch=math.radians(30.0))
 
 
 def walk_pattern(gait: Any) -> RetargetedPattern:
