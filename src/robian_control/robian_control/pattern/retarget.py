@@ -533,7 +533,9 @@ WALK_OPTIONS = PlanOptions(
 #: the price: ZMP share 96 -> 94 % of the cycles. 35 deg gets ankle r 0.35 and 33.0 deg,
 #: but a 26.9 kg / 1.31 m body falls in its tenth cycle with it (docs/architecture.md,
 #: "The stance legs and the swing ankle, as optimisations").
-WALK_PARAMS = WalkParams(toe_off_pitch=math.radians(30.0))
+WALK_TOE_OFF_PITCH_DEG = 30.0
+#: The walk's WalkParams (the toe-off pitch above; no tie to the fall criterion's 30 deg).
+WALK_PARAMS = WalkParams(toe_off_pitch=math.radians(WALK_TOE_OFF_PITCH_DEG))
 
 
 def walk_pattern(gait: Any) -> RetargetedPattern:
