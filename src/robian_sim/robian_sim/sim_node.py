@@ -208,11 +208,13 @@ class SimNode(Node):
         A reliable volatile writer delivers only to readers it has matched; a
         tick published before that is lost for them, and in lockstep a lost
         tick is a dead graph. So every reader the graph shows must be matched.
+        /robot_description is latched and reaches a late reader too, but the
+        recorder logs it at the /clock it has then: matched before tick 0, it is
+        logged at 0 (a recorder matched late under load logged it at 0.098 s,
+        and the DDS walk's bag differed from the composed run's).
         """
         out = []
         for name, pub in self.pub.items():
-            if name == contract.ROBOT_DESCRIPTION.name:
-                continue  # latched
             if pub.get_subscription_count() < self.count_subscribers(name):
                 out.append(name)
         return out
