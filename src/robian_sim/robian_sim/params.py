@@ -86,6 +86,15 @@ MAX_TORQUE_PER_KG = 2.0
 REFERENCE_MASS_KG = 25.0
 REFERENCE_HEIGHT_M = 1.1
 
+
+def servo_scale(mass: float, height: float) -> float:
+    """The factor [-] from the file's joint_control gains (the reference body's) to those of
+    a body of mass [kg] and height [m]: (m h) / (m0 h0), as gravity torques scale. 1 for
+    the reference body. The leg servos (models.builder) and a powered prosthesis that
+    tracks with the intact servo's gains (robian_sim.prosthesis) both use it."""
+    return (mass * height) / (REFERENCE_MASS_KG * REFERENCE_HEIGHT_M)
+
+
 #: section -> key -> allowed range. Ranges say what is physical (no negative
 #: stiffness, friction at most 1, torque at most MAX_TORQUE_PER_KG).
 SCHEMA: dict[str, dict[str, tuple[float, float]]] = {

@@ -54,7 +54,8 @@ robian_control.prosthesis_law. Values:
 - Stance: the foot's vertical load above LOAD_THRESHOLD = 0.05 body weights (an assumption:
   above the 1-2 % of a contact's noise, below a heel strike's first load).
 - The "ideal" powered ankle (ideal_ankle): the law `track`, the leg command's ankle target
-  followed with the intact servo's gains (joint_control.leg_kp, leg_kv), on the anatomical
+  followed with the intact servo's gains (joint_control.leg_kp, leg_kv, scaled to the body
+  as the builder scales the leg servos: params.servo_scale), on the anatomical
   foot (de Leva's 1.37 % of body mass, its sole and sprung toe: keel = 0): the intact leg
   with its ankle commanded as a torque from another node, what the "ideal" check of
   docs/prosthesis.md compares with the intact walk.
@@ -106,7 +107,7 @@ from __future__ import annotations
 from typing import Any
 
 from robian_sim.anthropometry import DE_LEVA_MALE
-from robian_sim.params import PROSTHESIS_SIDES, ParameterError, validate_prosthesis
+from robian_sim.params import PROSTHESIS_SIDES, ParameterError, servo_scale, validate_prosthesis
 
 #: Ankle quasi-stiffness of normal walking [N m/(rad kg)] (module docstring).
 PASSIVE_STIFFNESS_PER_KG = 5.7
@@ -171,9 +172,14 @@ def powered_ankle(
     data, from the literature values above scaled to its body.mass [kg]; neutral: the stance
     impedance's equilibrium ankle pitch [rad] (robian walk gives the standing posture's);
     law: "impedance" | "track". The track gains are the intact leg servo's
-    (data['joint_control'] leg_kp [N m/rad], leg_kv [N m s/rad])."""
+    (data['joint_control'] leg_kp [N m/rad], leg_kv [N m s/rad], the reference body's, times
+    params.servo_scale of data's body.mass and body.height: the gains the builder gives that
+    body's leg servos)."""
     body_mass = float(data["body"]["mass"])
     jc = data["joint_control"]
+    # the file's gains are the 25 kg / 1.10 m reference body's: unscaled, a 75 kg, 1.78 m
+    # adult's ideal ankle tracked on a fifth of its intact ankle servo's stiffness
+    scale = servo_scale(body_mass, float(data["body"]["height"]))
     sec = {
         "side": side,
         "kind": "powered",
@@ -186,8 +192,8 @@ def powered_ankle(
         "push_off_torque": PUSH_OFF_TORQUE_PER_KG * body_mass,
         "push_off_angle": PUSH_OFF_ANGLE,
         "load_threshold": LOAD_THRESHOLD,
-        "track_kp": float(jc["leg_kp"]),
-        "track_kv": float(jc["leg_kv"]),
+        "track_kp": float(jc["leg_kp"]) * scale,
+        "track_kv": float(jc["leg_kv"]) * scale,
         "keel": 1,
     }
     validate_prosthesis(sec, f"a powered ankle for a {body_mass:g} kg body")

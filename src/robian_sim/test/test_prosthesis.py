@@ -207,3 +207,23 @@ def test_powered_ankle_stands_with_its_standing_torque():
     for _ in range(200):  # 0.2 s with the standing torque held
         mujoco.mj_step(m, d)
     assert np.max(np.abs(d.qvel)) < 1e-3
+
+
+@pytest.mark.parametrize("mass,height", [(25.0, 1.10), (50.0, 1.60), (75.0, 1.78)])
+def test_track_gains_are_the_bodys_leg_servo_gains(mass, height):
+    """The track law follows the leg command with the intact ankle servo of the same body:
+    the builder scales the file's gains (the 25 kg / 1.10 m reference body's) by m h / m0 h0,
+    and so must the prosthesis section (unscaled, a 75 kg, 1.78 m adult's ideal ankle had a
+    fifth of its sound ankle's stiffness)."""
+    data = copy.deepcopy(load_params())
+    data["body"].update(mass=mass, height=height)
+    intact = build_model("robian16", params=data)
+    servo = intact.actuator("left_ankle_pitch").id
+    kp, kv = intact.actuator_gainprm[servo, 0], -intact.actuator_biasprm[servo, 2]
+    for sec in (powered_ankle("left", data, law="track"), ideal_ankle("left", data)):
+        assert sec["track_kp"] == pytest.approx(kp, rel=1e-12)
+        assert sec["track_kv"] == pytest.approx(kv, rel=1e-12)
+    if (mass, height) == (25.0, 1.10):  # the default body: the file's values, bags unchanged
+        assert (sec["track_kp"], sec["track_kv"]) == (1000.0, 20.0)
+    else:
+        assert sec["track_kp"] > 1000.0 * 1.5

@@ -56,10 +56,9 @@ from robian_sim.models.landmarks import (
     toe_joint_z,
 )
 from robian_sim.params import (
-    REFERENCE_HEIGHT_M,
-    REFERENCE_MASS_KG,
     ParameterError,
     rppp_params,
+    servo_scale,
 )
 from robian_sim.prosthesis import drive_damping, motor_name, prosthesis_of
 from robian_sim.rppp_model import add_rppp, rppp_actuators, rppp_embedded_spec
@@ -616,7 +615,7 @@ def _add_actuators(
     # write the walked body there, and a scale from it was 1 at every body (a 75 kg, 1.78 m
     # adult stood on the 25 kg body's 1000 N m/rad, below its toppling stiffness m g h of
     # about 700 N m/rad; built with mass= and height= the same body got 4855 N m/rad).
-    scale = (mass * height) / (REFERENCE_MASS_KG * REFERENCE_HEIGHT_M)
+    scale = servo_scale(mass, height)
     for jn in joints:
         group = GAIN_GROUP[jn]
         key = jn.split("_", 1)[1] if jn.split("_", 1)[0] in contract.SIDES else jn
