@@ -194,7 +194,7 @@ def realtime_verdict(
     if not real_time:
         return None
     parts = []
-    for name in ("gait_player", "gse_node", "zmp_controller"):
+    for name in realtime.CONTROLLERS:
         v = timing.get(name, {})
         n, missed = int(v.get("run_ticks", 0) or 0), int(v.get("run_deadline_misses", 0) or 0)
         if n > 0 and missed / n > REALTIME_MISS_LIMIT:

@@ -8,12 +8,18 @@ effort [N m]), stamped with the same time, which sim_node waits for in lockstep
 params_file's prosthesis section (kind powered, on its side). Exits when /robian/run_state
 says done or aborted.
 
+In real time it answers the newest complete tick of what waits in its queues and counts
+the older ones as skipped (ProsthesisTick.on_batch), as the other controllers do; its
+latency and skipped ticks go on /diagnostics (each window and at the run's end) and into
+robian walk's summary. Lockstep answers every tick in order, as before.
+
 A lab's own controller replaces this node: same inputs, the same /prosthesis/command.
 """
 
 from __future__ import annotations
 
 import sys
+import time
 
 from rclpy.node import Node
 
@@ -21,7 +27,7 @@ from robian_control.prosthesis_tick import ProsthesisTick, inputs_of
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
 from robian_msgs_py import realtime as rt
-from robian_msgs_py.lifecycle import HostedNode, host_until_finished, make_executor
+from robian_msgs_py.lifecycle import HostedNode, executor_kind, host_until_finished, make_executor
 from robian_msgs_py.publishing import (
     AdvertiseWhenMatched,
     create_contract_publisher,
@@ -48,11 +54,17 @@ class ProsthesisControllerNode(Node):
             raise ValueError(f"parameter 'side' = {side!r}; allowed: {', '.join(contract.SIDES)}")
         params = load_params(str(self.get_parameter("params_file").value) or None)
         self.reaction = ProsthesisTick(params, side)
+        # real time: latency per answered tick (the robot's tick to our command)
+        self.latency = rt.LatencyMonitor.for_rate(self.get_parameter("control_rate").value)
+        self._names = [t.name for t in inputs_of(side)]
         self._inputs = [
             self.create_subscription(
                 t.msg_class,
                 t.name,
-                lambda msg, n=t.name: self._on_input(n, msg),
+                # the EventsExecutor cannot pass message info (ROBIAN_EXECUTOR=events)
+                (lambda msg, info, n=t.name: self._on_input(n, msg, info))
+                if executor_kind() != "events"
+                else (lambda msg, n=t.name: self._on_input(n, msg)),
                 t.qos.to_rclpy(),
             )
             for t in inputs_of(side)
@@ -86,27 +98,44 @@ class ProsthesisControllerNode(Node):
         )
         return self.pub
 
-    def _on_input(self, topic: str, msg) -> None:
+    def _on_input(self, topic: str, msg, info=None) -> None:
         if not self._gate.ready():
             return
-        for _, cmd in self.reaction.on_input(topic, msg):
+        if self.clock_mode != "realtime":
+            commands = self.reaction.on_input(topic, msg)
+        else:  # with what else waits in the queues: the newest complete tick, never a backlog
+            now = time.time_ns()
+            batch = [(topic, msg, rt.received_ns(info, now))]
+            for name, sub in zip(self._names, self._inputs, strict=True):
+                batch += [(name, m, rt.received_ns(i, now)) for m, i in rt.drain(sub)]
+            commands = self.reaction.on_batch(batch)
+        for _, cmd in commands:
             publish_reliably(self.pub, cmd)
             self.answered += 1
             self._last_stamp = cv.time_to_ns(cmd.header.stamp)
+        if commands and self.clock_mode == "realtime":
+            late = max(0.0, (time.time_ns() - self.reaction.completed_t0_ns) * 1e-9)
+            if self.latency.record(late):
+                self._diagnostics(f"tick {self._last_stamp * 1e-9:.3f} s")
+
+    def _diagnostics(self, message: str) -> None:
+        law = self.reaction.law
+        values = {
+            "answered_ticks": self.answered,
+            "dropped_ticks": self.reaction.dropped,
+            "push_offs": law.push_offs,
+            "clock_mode": self.clock_mode,
+        }
+        if self.clock_mode == "realtime":  # what the summary's timing lines read
+            values.update(self.latency.close_window())
+            values.update(self.reaction.ticks.values())
+        publish_reliably(
+            self.pub_diag, cv.diagnostic_msg(self._last_stamp, NODE_NAME, values, 0, message)
+        )
 
     def _on_run_state(self, msg) -> None:
         if msg.data in contract.RUN_STATE_FINAL and not self.finished:
-            law = self.reaction.law
-            values = {
-                "answered_ticks": self.answered,
-                "dropped_ticks": self.reaction.dropped,
-                "push_offs": law.push_offs,
-                "clock_mode": self.clock_mode,
-            }
-            publish_reliably(
-                self.pub_diag,
-                cv.diagnostic_msg(self._last_stamp, NODE_NAME, values, 0, f"run {msg.data}"),
-            )
+            self._diagnostics(f"run {msg.data}")
             self.finished = True
 
 

@@ -6,6 +6,12 @@ the law (robian_control.prosthesis_law) and returns the tick's /prosthesis/comma
 sensor_msgs/JointState with the ankle pitch joint's name and its motor torque as effort
 [N m], stamped with the tick. The prosthesis_controller node (over DDS) and the composed
 runner (robian_control.composed) both call it, so that both give the same bag.
+
+In real time the node passes every waiting input at once (`on_batch`): the newest complete
+tick is answered, the older waiting ones are skipped and counted (`ticks`,
+robian_msgs_py.realtime.NewestTicks), as gait_player, zmp_controller and gse_node do; a
+controller behind the robot skips, it never works through a backlog. Lockstep answers
+every tick in order (`on_input`).
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ from __future__ import annotations
 from robian_control.prosthesis_law import LawInput, ProsthesisLaw
 from robian_msgs_py import contract
 from robian_msgs_py import convert as cv
+from robian_msgs_py.realtime import NewestTicks
 from robian_sim.params import ParameterError
 from robian_sim.prosthesis import prosthesis_of
 
@@ -42,6 +49,10 @@ class ProsthesisTick:
         self.pending: dict[int, dict[str, object]] = {}
         self.dropped = 0  # incomplete ticks overtaken by a newer complete one
         self._index: dict[str, int] = {}
+        # real time only (on_batch): the newest complete tick answered, older ones skipped
+        self.ticks = NewestTicks()
+        #: the first reception [ns, wall clock] of the last answered tick's inputs (on_batch)
+        self.completed_t0_ns: int | None = None
 
     def _at(self, topic: str, names: list[str]) -> int:
         i = self._index.get(topic)
@@ -74,6 +85,36 @@ class ProsthesisTick:
         for s in stale:
             del self.pending[s]
         self.dropped += len(stale)
+        return self._command(stamp, slot)
+
+    def on_batch(self, inputs: list[tuple[str, object, int]]) -> list[tuple[str, object]]:
+        """Real time: every waiting input at once; the command of the newest complete tick.
+
+        inputs: [(topic, message, received_ns [ns, wall clock])], all that waited in the
+        queues. Inputs of ticks at or before the newest answered one are dropped (stale);
+        only the newest complete tick runs the law, the older waiting ones are skipped
+        (`ticks`) and their inputs dropped. [] when no tick is complete yet.
+        """
+        for topic, msg, received_ns in inputs:
+            stamp = cv.time_to_ns(msg.header.stamp)
+            if self.ticks.admit(stamp):
+                slot = self.pending.setdefault(stamp, {"t0": int(received_ns)})
+                slot["t0"] = min(slot["t0"], int(received_ns))
+                slot[topic] = msg
+        need = len(self.inputs) + 1  # the inputs and "t0"
+        complete = [s for s, slot in self.pending.items() if len(slot) == need]
+        if not complete:
+            return []
+        stamp = max(complete)
+        slot = self.pending.pop(stamp)
+        self.ticks.answer(stamp)
+        for s in [s for s in self.pending if s < stamp]:
+            del self.pending[s]
+        self.completed_t0_ns = slot["t0"]
+        return self._command(stamp, slot)
+
+    def _command(self, stamp: int, slot: dict[str, object]) -> list[tuple[str, object]]:
+        """The law's /prosthesis/command of one complete tick (slot: topic -> message)."""
         tau = self.law.command(self.law_input(slot))
         cmd = cv.joint_state_msg(stamp, [self.joint], [], [], [tau])
         return [(contract.PROSTHESIS_COMMAND.name, cmd)]

@@ -160,3 +160,53 @@ def test_gse_integrates_up_to_the_newest_wrench_of_a_burst():
     assert gse.gse.counters.missing_ticks == 2  # the Gse integrated the gap in substeps
     assert gse.on_batch([wrench(T0 + 4 * MS)]) == []  # stale: dropped, not a rejection
     assert gse.rejected_total() == 0 and gse.ticks.stale_inputs == 1
+
+
+@pytest.fixture(scope="module")
+def ideal_params():
+    from robian_control.walk_params import body_params
+
+    return body_params(None, prosthesis="left:ideal")  # track: a pure function of the tick
+
+
+def prosthesis_inputs(stamp_ns: int, target: float) -> list:
+    """The three inputs of one tick: the ankle at 0 rad, loaded, commanded to target [rad]."""
+    from robian_control.prosthesis_tick import inputs_of
+
+    js, contact, leg = (t.name for t in inputs_of("left"))
+    off = np.zeros(len(contract.LEG_JOINTS))
+    off[list(contract.LEG_JOINTS).index("left_ankle_pitch")] = target
+    load = np.array([0.0, 0.0, 200.0, 0.0, 0.0, 0.0])
+    return [
+        (js, state(stamp_ns)),
+        (contact, cv.wrench_msg(stamp_ns, "left_foot", load)),
+        (leg, cv.joint_trajectory_msg(stamp_ns, contract.LEG_JOINTS, off, off * 0, off * 0)),
+    ]
+
+
+def test_prosthesis_controller_answers_only_the_newest_complete_tick(ideal_params):
+    from robian_control.prosthesis_tick import ProsthesisTick
+
+    rt = ProsthesisTick(ideal_params, "left")
+    batch = []
+    for k in range(4):  # ticks 0..3 complete (targets 0.01 k rad), tick 4 its state only
+        s = T0 + 2 * k * MS
+        batch += [(n, m, 100 + k) for n, m in prosthesis_inputs(s, 0.01 * k)]
+    batch.append((*prosthesis_inputs(T0 + 8 * MS, 0.04)[0], 200))
+    batch.reverse()  # the order does not matter, the stamps do
+    out = rt.on_batch(batch)
+    assert stamps(out) == {T0 + 6 * MS}
+    assert rt.ticks.skipped == 3 and rt.completed_t0_ns == 103
+    # the same torque as a lockstep core's for that tick alone (the track law has no phase)
+    lock = ProsthesisTick(ideal_params, "left")
+    want = [c for n, m in prosthesis_inputs(T0 + 6 * MS, 0.03) for c in lock.on_input(n, m)]
+    assert [m.effort[0] for _, m in out] == [m.effort[0] for _, m in want]
+    assert out[0][1].effort[0] != 0.0  # the target is off the ankle: the motor pulls
+    # the rest of tick 4 arrives with a late input of skipped tick 1: dropped, 4 answered
+    late = [(n, m, 300) for n, m in prosthesis_inputs(T0 + 2 * MS, 0.01)[:1]]
+    rest = [(n, m, 300) for n, m in prosthesis_inputs(T0 + 8 * MS, 0.04)[1:]]
+    assert stamps(rt.on_batch(late + rest)) == {T0 + 8 * MS}
+    assert rt.completed_t0_ns == 200  # its first input started the latency
+    assert (rt.ticks.skipped, rt.ticks.stale_inputs) == (3, 1)
+    assert rt.pending == {}
+    assert rt.on_batch([]) == []  # nothing waits: nothing to answer

@@ -143,3 +143,20 @@ def test_exit_statuses_in_words():
     assert describe_exit(128 + signal.SIGTERM) == "SIGTERM"  # a shell's way
     assert describe_exit(1) == "exit status 1"
     assert describe_exit(2) == "exit status 2"
+
+
+def test_a_powered_prosthesis_controller_that_skips_is_in_the_verdict_and_its_line():
+    timing = rt_timing(0, {"gait_player": 0, "prosthesis_controller": 0})
+    timing["prosthesis_controller"]["skipped_ticks"] = "40"  # 40 of 1040 ticks: 3.8 %
+    v = realtime_verdict(timing, ticks=1000, clock="realtime")
+    assert v == "NOT a real-time result: prosthesis_controller skipped 4 % of the ticks"
+    del timing["sim_node"]
+    for name in timing:
+        timing[name].update(
+            run_latency_p50_us="800", run_latency_p99_us="1500", run_latency_max_us="2100",
+            run_deadline_misses_per_s="0.00",
+        )  # fmt: skip
+    line = realtime.timing_lines(timing)[-1]
+    assert line.startswith("prosthesis_controller") and line.endswith(
+        "skipped 40 (stale inputs 0)"
+    )

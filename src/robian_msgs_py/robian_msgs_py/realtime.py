@@ -37,8 +37,9 @@ from robian_msgs_py.hosted import HostedSubscription
 #: Steady clock [s] used by default (CLOCK_MONOTONIC: never jumps, not sim time).
 steady: Callable[[], float] = time.monotonic
 
-#: Controllers whose timing `robian walk` reports, in graph order.
-CONTROLLERS = ("gait_player", "gse_node", "zmp_controller")
+#: Controllers whose timing `robian walk` reports, in graph order (prosthesis_controller: a
+#: walk with a powered prosthesis).
+CONTROLLERS = ("gait_player", "gse_node", "zmp_controller", "prosthesis_controller")
 
 
 def received_ns(info: Mapping | None, now_ns: int | None = None) -> int:
