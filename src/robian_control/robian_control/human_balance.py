@@ -67,7 +67,7 @@ from robian_control.balance import (
 from robian_control.pattern import retarget
 from robian_control.pattern.footsteps import WalkParams
 from robian_control.pattern.geometry import robian16_geometry
-from robian_control.pattern.ik import leg_ik, rot_y
+from robian_control.pattern.ik import hip_offset, leg_ik, rot_y
 from robian_control.pattern.retarget import PlanOptions, params_from_gait
 from robian_control.pattern.wholebody import MujocoCoM
 from robian_control.player import GaitPlayer, JointTargets
@@ -98,7 +98,10 @@ class HumanWalkSetup:
     DCM's CoM velocity from leg kinematics (KinematicComVelocity) instead of differencing the
     planned-foothold odometry; stand_leg_length: shortening [m] per metre of lateral DCM error
     [-] of the leg on the side away from the error, in the double stance after the stop's
-    closing step has landed (StandingLegLength; 0: off).
+    closing step has landed (StandingLegLength; 0: off); lift_load_share: the closing step
+    lifts off only once the other foot carries this share [-] of the measured load, its
+    leg's pattern clock held meanwhile for at most lift_hold_max [s] (LoadedLiftOff; 0: the
+    pattern's clock alone).
     """
 
     ankle_dcm: float = 0.0
@@ -110,11 +113,15 @@ class HumanWalkSetup:
     upper_swing: float = 1.0
     kinematic_velocity: bool = False
     stand_leg_length: float = 0.0
+    lift_load_share: float = 0.0
+    #: [s] the pattern's double support (0.6 s x 0.2): the hold at most doubles it
+    lift_hold_max: float = 0.12
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("ankle_dcm", 0.0, 10.0), ("foot_roll", 0.0, 1.0),
                              ("upper_swing", 0.0, 1.0),
-                             ("stand_leg_length", 0.0, 1.0)):  # fmt: skip
+                             ("stand_leg_length", 0.0, 1.0), ("lift_load_share", 0.0, 1.0),
+                             ("lift_hold_max", 0.0, 1.0)):  # fmt: skip
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
                 raise ValueError(f"{name} must be a number in [{lo}, {hi}], got {v!r}")
@@ -210,6 +217,203 @@ class StandingLegLength:
                     rot_y(np.array([reference.pitch(t, side)])))[0]  # fmt: skip
         i0 = 0 if side == "left" else 6
         off = qs - plan_q[i0 : i0 + 6]
+        return {f"{side}_{suf}": float(off[j]) for j, suf in enumerate(LEG_SUFFIXES)}
+
+
+class LoadedLiftOff:
+    """The closing step's lift-off held until the other foot carries the load.
+
+    The pattern lifts the closing foot at its planned time step.t_lift [s]; a body that
+    comes into the stop late (the last cycle step landed late, the weight still on the
+    closing foot) would then be left on no foot at all, or pushed over by the foot's
+    push-off. Here the closing leg's own clock stops at t_lift until the measured normal
+    force of the other foot (the stance foot of the closing step) is at least share [-] of
+    both feet's, or the closing foot's own is below FOOT_LOADED_N, at most hold_max [s];
+    from then on the leg plays its swing that much later (delay [s]). The rule is the load
+    regulation of gait: the swing is not started while the limb still carries weight, i.e.
+    until the contralateral limb has taken it (Duysens, Clarac & Cruse, Physiol. Rev. 80,
+    2000, 83-133: unloading of the extensors as the condition for the stance-to-swing
+    transition; Pearson, Prog. Brain Res. 143, 2004). Everything else keeps the pattern's
+    clock (the CoM and ZMP references, the other leg): the time-indexed pattern is the
+    reference, the lift-off follows the measured load.
+    Its state follows from the loads fed tick by tick alone; step: the pattern's closing
+    Footstep; share [-]; hold_max [s].
+    """
+
+    def __init__(self, step, share: float, hold_max: float):
+        if not (math.isfinite(share) and 0.0 < share <= 1.0):
+            raise ValueError(f"share must be in (0, 1], got {share!r}")
+        if not (math.isfinite(hold_max) and hold_max >= 0.0):
+            raise ValueError(f"hold_max must be finite and >= 0 s, got {hold_max!r}")
+        self.step, self.share, self.hold_max = step, float(share), float(hold_max)
+        self.stance = "right" if step.side == "left" else "left"
+        #: [s] how much later than planned the closing leg plays its swing
+        self.delay = 0.0
+        #: whether the planned lift-off time has come / the lift-off has been decided (from
+        #: then on the delay no longer grows)
+        self.started = self.released = False
+        #: [s] the first tick at or after the planned lift-off (where the leg's clock stops)
+        self.t_hold = float(step.t_lift)
+
+    def update(self, t: float, normal_force: dict[str, float]) -> float:
+        """The closing leg's delay [s] after the tick at t [s]; normal_force: measured
+        vertical load per foot [N] (contract.SIDES keys)."""
+        if self.released or t < self.step.t_lift:
+            return self.delay
+        if not self.started:
+            # held from the first tick at or after the planned lift-off: a load already on
+            # the other foot then leaves the pattern's timing exactly as it is
+            self.started, self.t_hold = True, float(t)
+        load = {s: max(float(normal_force[s]), 0.0) for s in contract.SIDES}
+        total = sum(load.values())
+        held = t - self.t_hold
+        # nothing to wait for once the closing foot itself is unloaded (FOOT_LOADED_N), even
+        # if the other carries little either (a landing's bounce: both feet up for a few ms)
+        closing = load[self.step.side]
+        carried = total > 0.0 and load[self.stance] >= self.share * total
+        if carried or closing < FOOT_LOADED_N or held >= self.hold_max:
+            self.released = True
+        self.delay = min(held, self.hold_max)
+        return self.delay
+
+    def holding(self) -> bool:
+        """Whether the closing foot is being held on the ground past its planned lift-off."""
+        return self.started and not self.released
+
+    def leg_time(self, t: float, side: str) -> float:
+        """The pattern time [s] side's leg plays at t [s] (t itself but for the closing leg)."""
+        return t - self.delay if side == self.step.side else t
+
+
+class _HeldReference(PatternReference):
+    """A PatternReference whose closing leg keeps LoadedLiftOff's clock (hold): its planned
+    ankle, pitch and sole, and the step's swing window, at the leg's own time, so the
+    odometry and the leg strategies see the foot where it is held (the other series keep
+    the pattern's clock).
+
+    A foot held still while the planned pelvis moves on would soon be out of the leg's
+    reach (the trailing leg is nearly straight at lift-off): while held, the foot turns
+    further about its heel-off pivot on the floor (the pattern's pivot, the toe), as far
+    as keeps the hip-to-ankle distance it had at the held time (the human's pre-swing:
+    the heel rises while the other limb takes the weight), at most HOLD_PITCH_MAX; after
+    the lift-off that extra pitch fades out linearly over the pattern's heel-up window
+    (WalkParams.toe_off_window of the single support).
+    """
+
+    hold: LoadedLiftOff | None = None
+    #: [rad] the most the held foot turns beyond the pattern's heel-up pitch
+    HOLD_PITCH_MAX = 0.5
+
+    def swing(self, t: float):
+        """The step in the air at t (PatternReference.swing), the closing step's window
+        shifted by the hold's delay, and none while it holds."""
+        h = self.hold
+        st = None if h is None else h.step
+        if st is None or t < st.t_lift or (h.released and h.delay == 0.0):
+            return super().swing(t)
+        if h.holding():
+            return None
+        if t < st.t_land + h.delay:
+            return st.side, st.t_lift + h.delay, st.t_land + h.delay
+        return None
+
+    def _pivot_arm(self, tl: float) -> np.ndarray:
+        """The ankle seen from the swing's pivot in the foot frame (x, 0, z) [m] at the
+        closing leg's time tl [s] (pattern.footsteps.foot_trajectories' r_p)."""
+        g, wp, st = self.geometry, self.pattern.params, self.hold.step
+        heel = g.foot_center_x - g.foot_length / 2
+        sw = float(np.clip((tl - st.t_lift) / (st.t_land - st.t_lift), 0.0, 1.0))
+        b = float(np.clip(sw / wp.swing_forward_share, 0.0, 1.0))
+        b = b**3 * (10.0 - 15.0 * b + 6.0 * b * b)
+        return np.array([-(g.pivot_x + (heel - g.pivot_x) * b), 0.0, g.ankle_height])
+
+    def _turned(self, tl: float, extra: float) -> tuple[np.ndarray, float]:
+        """(ankle [m], pitch [rad]) of the closing foot at its time tl, turned extra [rad]
+        further about its pivot."""
+        side = self.hold.step.side
+        a = PatternReference.ankle(self, tl, side)
+        th = PatternReference.pitch(self, tl, side)
+        if extra == 0.0:
+            return a, th
+        arm = self._pivot_arm(tl)
+        turn = rot_y(np.array([th + extra, th]))
+        return a + (turn[0] - turn[1]) @ arm, th + extra
+
+    def _hold_pitch(self, t: float) -> float:
+        """The extra pitch [rad] that keeps the held leg's hip-to-ankle distance at t [s]
+        (bisection; 0 if the leg is not stretched, HOLD_PITCH_MAX at most)."""
+        h = self.hold
+        side, t0 = h.step.side, h.leg_time(t, h.step.side)
+        hip = hip_offset(self.geometry, side)
+        length = np.linalg.norm(self.pelvis(t0) + hip - PatternReference.ankle(self, t0, side))
+        base = self.pelvis(t) + hip
+
+        def stretch(x: float) -> float:
+            return float(np.linalg.norm(base - self._turned(t0, x)[0]) - length)
+
+        lo, hi = 0.0, self.HOLD_PITCH_MAX
+        if stretch(lo) <= 0.0:
+            return 0.0
+        if stretch(hi) > 0.0:
+            return hi
+        for _ in range(30):  # 0.5 rad / 2^30: far below the servos' resolution
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if stretch(mid) > 0.0 else (lo, mid)
+        return hi
+
+    def _held(self, t: float, side: str) -> tuple[np.ndarray, float] | None:
+        """(ankle [m], pitch [rad]) of the held or late closing foot at t [s], or None where
+        the pattern's own are meant (another side, no delay, the late swing landed)."""
+        h = self.hold
+        if h is None or h.delay == 0.0 or side != h.step.side:
+            return None
+        tl = h.leg_time(t, side)
+        if tl >= h.step.t_land:
+            return None
+        if h.holding():
+            return self._turned(tl, self._hold_pitch(t))
+        t_rel = h.t_hold + h.delay  # the lift-off's tick (the leg's time: t_hold)
+        if getattr(self, "_release", (None,))[0] != t_rel:
+            self._release = (t_rel, self._hold_pitch(t_rel))
+        window = self.pattern.params.toe_off_window * (h.step.t_land - h.step.t_lift)
+        fade = max(0.0, 1.0 - (tl - h.t_hold) / window)
+        return self._turned(tl, self._release[1] * fade)
+
+    def ankle(self, t: float, side: str) -> np.ndarray:
+        """Planned ankle [m] of side, the closing one where it is held."""
+        held = self._held(t, side)
+        return super().ankle(t, side) if held is None else held[0]
+
+    def pitch(self, t: float, side: str) -> float:
+        """Planned foot pitch [rad] of side, the closing one where it is held."""
+        held = self._held(t, side)
+        return super().pitch(t, side) if held is None else held[1]
+
+    def foot_positions(self, t: float) -> dict[str, np.ndarray]:
+        """Planned soles [m] per side, the closing one where it is held."""
+        out = super().foot_positions(t)
+        h = self.hold
+        held = None if h is None else self._held(t, h.step.side)
+        if held is not None:
+            side = h.step.side
+            out[side] = held[0] + rot_y(np.array(held[1])) @ self.sole_from_ankle[side]
+        return out
+
+    def held_offsets(self, t: float) -> dict[str, float]:
+        """{closing leg joint: offset [rad]} that turn the pattern's targets at t into the
+        held foot's: IK from the planned pelvis at t to the held ankle and pitch, less the
+        IK to the planned ones at t (so no offset at all without a delay, and none once
+        the late swing has landed)."""
+        h = self.hold
+        held = None if h is None else self._held(t, h.step.side)
+        if held is None:
+            return {}
+        side = h.step.side
+        base, rot = self.pelvis(t)[None], np.eye(3)[None]
+        a = np.array([held[0], PatternReference.ankle(self, t, side)])
+        p = np.array([held[1], PatternReference.pitch(self, t, side)])
+        qs = leg_ik(self.geometry, side, np.repeat(base, 2, 0), np.repeat(rot, 2, 0), a, rot_y(p))
+        off = qs[0] - qs[1]
         return {f"{side}_{suf}": float(off[j]) for j, suf in enumerate(LEG_SUFFIXES)}
 
 
@@ -373,9 +577,17 @@ class HumanBalanceController:
         if setup.kinematic_velocity:
             controller_class = _kinematic_velocity_controller(BalanceController)
             extra["com_velocity"] = KinematicComVelocity(setup.legs.get("com_cutoff_hz", 15.0), dt)
+        reference = _HeldReference(leg_laws, kinematics.sole_from_ankle)
+        #: the closing step's load-driven lift-off (None: the pattern's clock alone)
+        self.lift = None
+        if setup.lift_load_share > 0 and getattr(leg_laws, "footsteps", None):
+            self.lift = LoadedLiftOff(
+                leg_laws.footsteps[-1], setup.lift_load_share, setup.lift_hold_max
+            )
+            reference.hold = self.lift
         self.inner = controller_class(
             kinematics,
-            PatternReference(leg_laws, kinematics.sole_from_ankle),
+            reference,
             strokes={},
             dt=dt,
             enabled=False,  # no moving masses on the manikin
@@ -426,6 +638,8 @@ class HumanBalanceController:
         """One tick at t [s] (BalanceController.update's arguments; no GSE laws): its
         BalanceOutput, leg_offsets including the foot roll compensation [rad]."""
         empty = np.zeros(0)
+        if self.lift is not None:
+            self.lift.update(t, {s: float(foot_wrenches[s][2]) for s in contract.SIDES})
         total = sum(max(0.0, float(foot_wrenches[s][2])) for s in contract.SIDES)
         if total < FOOT_LOADED_N and self._last is not None:
             # Both feet (nearly) unloaded: a landing foot's bounce, a few ms. The planned-
@@ -437,6 +651,9 @@ class HumanBalanceController:
             t, joint_names, q, imu_quat_wxyz, foot_wrenches, (), empty, empty, empty
         )
         self._last = out
+        if self.lift is not None:
+            for name, off in self.inner.pattern.held_offsets(t).items():
+                out.leg_offsets[name] = out.leg_offsets.get(name, 0.0) + off
         if self.stand is not None and out.dcm_error is not None:
             for name, off in self.stand.offsets(self.inner.pattern, t, out.dcm_error).items():
                 out.leg_offsets[name] = out.leg_offsets.get(name, 0.0) + off

@@ -203,3 +203,105 @@ def test_the_ankle_strategy_takes_the_servo_stiffness_the_body_has():
     core = human_controller(BALANCED, params=adult, leg_laws=object())
     assert core.legs.servo_kp == pytest.approx(kp, rel=1e-12)
     assert controller_for(adult, object(), 0.002).legs.servo_kp == pytest.approx(kp, rel=1e-12)
+
+
+def test_the_closing_step_lifts_off_only_once_the_other_foot_carries_the_load():
+    # the closing foot (left) still loaded at its planned lift-off: its clock stops there
+    # until the right foot carries the share, at most hold_max; loaded right at the planned
+    # time, the pattern's timing is left exactly as it is
+    from robian_control.human_balance import LoadedLiftOff
+    from robian_control.pattern.footsteps import Footstep
+
+    step = Footstep("left", 0.875, 0.07, 1.125, 0.07, t_lift=4.92, t_land=5.40)
+    on_time = LoadedLiftOff(step, share=0.9, hold_max=0.12)
+    assert on_time.update(4.90, {"left": 200.0, "right": 40.0}) == 0.0  # before: no rule
+    assert on_time.update(4.92, {"left": 10.0, "right": 230.0}) == 0.0
+    assert on_time.released and not on_time.holding()
+    assert on_time.update(4.95, {"left": 240.0, "right": 0.0}) == 0.0  # decided once
+    assert on_time.leg_time(5.0, "left") == 5.0
+
+    late = LoadedLiftOff(step, share=0.9, hold_max=0.12)
+    dt = 0.002
+    t = 4.92
+    for k in range(30):  # 60 ms on both feet, the right one taking the load
+        right = 120.0 + 3.0 * k  # 90 % of 240 N at k = 32
+        late.update(t + k * dt, {"left": 240.0 - right, "right": right})
+        assert late.holding()
+        assert late.leg_time(t + k * dt, "left") == pytest.approx(t)  # the leg's clock held
+        assert late.leg_time(t + k * dt, "right") == t + k * dt  # the other leg's runs
+    for k in range(30, 40):
+        right = 120.0 + 3.0 * k
+        late.update(t + k * dt, {"left": 240.0 - right, "right": right})
+    assert late.released and late.delay == pytest.approx(32 * dt)
+    assert late.leg_time(5.2, "left") == pytest.approx(5.2 - 32 * dt)
+
+    bounce = LoadedLiftOff(step, share=0.9, hold_max=0.12)  # both feet up: nothing to wait for
+    assert bounce.update(4.92, {"left": 0.0, "right": 0.0}) == 0.0 and bounce.released
+
+    never = LoadedLiftOff(step, share=0.9, hold_max=0.12)
+    for k in range(100):
+        never.update(t + k * dt, {"left": 240.0, "right": 0.0})
+    assert never.released and never.delay == pytest.approx(0.12)  # bounded
+
+    with pytest.raises(ValueError, match=r"share must be in \(0, 1\], got 1.5"):
+        LoadedLiftOff(step, share=1.5, hold_max=0.12)
+    with pytest.raises(ValueError, match="lift_load_share"):
+        HumanWalkSetup(lift_load_share=-0.1)
+
+
+def test_the_held_closing_foot_stays_where_its_clock_stopped():
+    # in the controller the held leg's correction keeps its planned ankle at the held time
+    # against the planned pelvis at the pattern's time, the odometry and the ankle strategy
+    # take the held foot as standing, and the swing lands the delay later
+    from dataclasses import replace
+
+    from robian_control.balance import LEG_SUFFIXES, PatternReference
+    from robian_control.human_balance import human_controller
+    from robian_control.pattern.ik import hip_offset, leg_fk, rot_y
+
+    core = human_controller(replace(BALANCED, lift_load_share=0.9))
+    ref, lift = core.inner.pattern, core.lift
+    step = ref.pattern.footsteps[-1]
+    assert lift is not None and lift.step == step
+    names = contract.LEG_JOINTS
+    quat = np.array([1.0, 0.0, 0.0, 0.0])
+    side, i0 = step.side, 0 if step.side == "left" else 6
+    loaded = {s: np.array([0.0, 0.0, 120.0, 0.0, 0.0, 0.0]) for s in contract.SIDES}
+    t0 = step.t_lift
+    t = t0
+    for _ in range(25):  # 50 ms with the closing foot carrying half the load
+        out = core.update(t, names, ref.legs(t), quat, loaded)
+        t += 0.002
+    t -= 0.002
+    assert lift.holding() and ref.swing(t) is None
+    # the held foot is loaded: the ankle strategy and the odometry count it as a support
+    assert f"{side}_ankle_pitch" in out.leg_offsets
+    held = ref.held_offsets(t)
+    q = ref.legs(t)[i0 : i0 + 6] + np.array([held[f"{side}_{s}"] for s in LEG_SUFFIXES])
+    base = ref.pelvis(t)[None]
+    ankle, foot = leg_fk(ref.geometry, side, base, np.eye(3)[None], q[None])
+    # (0.1 mm: the played legs are a spline through the plan's IK, exact on its grid only)
+    assert ankle[0] == pytest.approx(ref.ankle(t, side), abs=1e-4)
+    sole = ankle[0] + foot[0] @ ref.sole_from_ankle[side]
+    assert ref.foot_positions(t)[side] == pytest.approx(sole, abs=1e-4)
+    ankle, foot = ref.ankle(t, side), rot_y(np.array(ref.pitch(t, side)))
+    # the held foot turns about its pivot on the floor (the toe), which stays where the
+    # plan had it at the held time, while the plan's foot has moved on
+    arm = ref._pivot_arm(t0)
+    toe = ankle - foot @ arm
+    a0, th0 = PatternReference.ankle(ref, t0, side), PatternReference.pitch(ref, t0, side)
+    toe0 = a0 - rot_y(np.array(th0)) @ arm
+    assert toe == pytest.approx(toe0, abs=1e-6) and toe0[2] == pytest.approx(0.0, abs=1e-9)
+    assert np.linalg.norm(PatternReference.ankle(ref, t, side) - a0) > 1e-3
+    assert ref.pitch(t, side) > th0 + 0.01  # the heel has risen further
+    # and its leg keeps the length it had at the held time (in reach)
+    hip = hip_offset(ref.geometry, side)
+    length = np.linalg.norm(ref.pelvis(t0) + hip - a0)
+    assert np.linalg.norm(ref.pelvis(t) + hip - ankle) == pytest.approx(length, abs=1e-6)
+    stance = "right" if side == "left" else "left"
+    shifted = {side: np.zeros(6), stance: np.array([0.0, 0.0, 240.0, 0.0, 0.0, 0.0])}
+    core.update(t + 0.002, names, ref.legs(t), quat, shifted)
+    d = lift.delay
+    assert lift.released and d == pytest.approx(t + 0.002 - t0)
+    assert ref.swing(step.t_land + 0.5 * d) == (side, step.t_lift + d, step.t_land + d)
+    assert ref.swing(step.t_land + 1.5 * d) is None and ref.held_offsets(step.t_land + d) == {}
