@@ -36,9 +36,10 @@ length from the heel, builder.CONTACT_ROWS), the sprung toe beyond: the middle o
 the body braked too late and passed its toes. StandingLegLength shortens the leg away from the
 lateral DCM error in the double stance after the closing step, which moves the load by the
 stance width instead of the foot's 30 mm half-width (the perturbed bodies tipped over on the
-first rock from foot to foot). The CoM velocity of the DCM comes from leg kinematics
-(KinematicComVelocity) rather than from differencing the planned-foothold odometry, whose
-estimate was off by 50-84 mm RMS.
+first rock from foot to foot). The closing step lifts off only once the other foot carries
+the load (LoadedLiftOff: its leg's pattern clock waits, bounded). The CoM velocity of the
+DCM comes from leg kinematics (KinematicComVelocity) rather than from differencing the
+planned-foothold odometry, whose estimate was off by 50-84 mm RMS.
 
 With BALANCED the walk stands the whole schedule in the node graph (`robian walk --scenario
 human --setup balanced`) and in robian_control.composed. What was measured on the way (fall
@@ -165,6 +166,10 @@ BALANCED = HumanWalkSetup(
     # one foot; shortening the other leg by 0.1 x the lateral DCM error (<= 5 mm) stands 6 of the
     # 13 physical perturbations instead of 4 (the sign flipped: 0 of 13)
     stand_leg_length=0.1,
+    # docs/experiments/human_balance.md, session 11 second round: the closing step lifts off
+    # once the right foot carries 90 % of the load (held 8 ms past the plan's 4.92 s on this
+    # body); on the 42-body sweep it holds in 7 bodies and stands 1 of 42, as without
+    lift_load_share=0.9,
 )
 
 SETUPS = {"open": HumanWalkSetup(), "dcm": HumanWalkSetup(ankle_dcm=1.5), "balanced": BALANCED}
