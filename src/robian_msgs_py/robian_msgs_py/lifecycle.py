@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
+from robian_msgs_py import contract
 from robian_msgs_py.hosted import HostedBus
 from robian_msgs_py.hosted import install as install_bus
 from robian_msgs_py.publishing import flush
@@ -85,6 +87,42 @@ def make_executor(kind: str | None = None):
     return SingleThreadedExecutor()
 
 
+#: How long [s] /robian/run_state may have no publisher at all, after it had one, before the
+#: controllers leave: the robot (and whoever else spoke for the run) is gone without a final
+#: state, which a reliable "aborted" lost under load can leave unsaid (a controller
+#: restarted by hand never left after sim_node's Ctrl-C, in a clean-clone run).
+RUN_STATE_GONE_S = 10.0
+
+
+class RunStateWatch:
+    """Whether the run's speakers have gone: /robian/run_state had a publisher and has had
+    none for gone_s [s] (polled at most once a second; a graph query, no message)."""
+
+    def __init__(self, node, gone_s: float = RUN_STATE_GONE_S):
+        self.node = node
+        self.gone_s = gone_s
+        self.seen = False
+        self.none_since: float | None = None
+        self.fired = False  # gone() has said True
+        self._next = 0.0
+
+    def gone(self) -> bool:
+        """True once the run_state publishers seen earlier have all been gone for gone_s."""
+        now = time.monotonic()
+        if now < self._next:
+            return False
+        self._next = now + 1.0
+        if self.node.count_publishers(contract.RUN_STATE.name) > 0:
+            self.seen, self.none_since = True, None
+            return False
+        if not self.seen:
+            return False
+        if self.none_since is None:
+            self.none_since = now
+        self.fired = now - self.none_since >= self.gone_s
+        return self.fired
+
+
 @dataclass(frozen=True)
 class HostedNode:
     """One node as a process runs it: make_node builds it (after rclpy.init); publishers
@@ -148,17 +186,23 @@ def host_until_finished(
     try:
         for h in hosted:
             nodes.append(h.make_node())
+        watch = RunStateWatch(nodes[0])
         if make_executor is None:
-            while rclpy.ok() and not nodes[0].finished:
+            while rclpy.ok() and not nodes[0].finished and not watch.gone():
                 rclpy.spin_once(nodes[0], timeout_sec=0.1)
         else:
             executor = make_executor()
             for node in nodes:
                 executor.add_node(node)
-            while rclpy.ok() and not all(node.finished for node in nodes):
+            while rclpy.ok() and not all(node.finished for node in nodes) and not watch.gone():
                 executor.spin_once(timeout_sec=0.1)
                 if bus is not None:  # what that step published to hosted peers, now
                     bus.deliver()
+        if watch.fired:
+            nodes[0].get_logger().warn(
+                f"no {contract.RUN_STATE.name} publisher for {watch.gone_s:g} s and no final "
+                "state heard: the run's robot has gone; leaving"
+            )
         if bus is not None:
             topics = ", ".join(sorted(t for t in bus.carried if bus.readers(t))) or "none"
             nodes[0].get_logger().info(
