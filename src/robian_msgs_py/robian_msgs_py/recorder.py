@@ -78,6 +78,21 @@ def cdr_string(data: bytes) -> str:
     return data[8 : 8 + max(0, n - 1)].decode("utf-8", "replace")
 
 
+#: The name of the recorder's own status on /diagnostics.
+STATUS_NAME = "recorder"
+
+
+def diagnostic_names(data: bytes) -> list[str]:
+    """The status names of a serialized /diagnostics DiagnosticArray ([] if malformed)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    try:
+        return [st.name for st in deserialize_message(data, DiagnosticArray).status]
+    except Exception:  # noqa: BLE001 - a malformed status is no status
+        return []
+
+
 def sim_node_status(data: bytes) -> tuple[bool, int | None]:
     """From a serialized /diagnostics DiagnosticArray: whether it holds a status of
     sim_node, and the run's final sim time [ns] when that status says "done" (its
@@ -368,7 +383,10 @@ class Recorder:
         if self.closed:
             return
         recv = time.time_ns()
-        self.last_msg_wall = time.monotonic()
+        # the recorder's own 1 Hz status comes back to it: no sign of a run still going,
+        # and with drain_quiet 1.0 s it kept a replay's recorder from closing for 30 s
+        if name != contract.DIAGNOSTICS.name or diagnostic_names(data) != [STATUS_NAME]:
+            self.last_msg_wall = time.monotonic()
         st = self.topics[name]
         st.received += 1
         if "publication_sequence_number" in info:
@@ -469,7 +487,7 @@ class Recorder:
         lost = sum(t.lost for t in self.topics.values())
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK if lost == 0 else DiagnosticStatus.WARN,
-            name="recorder",
+            name=STATUS_NAME,
             message=f"{self.writer.stats.message_count} written, {lost} lost",
             hardware_id=self.node.get_name(),
         )
