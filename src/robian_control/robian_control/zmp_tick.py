@@ -155,20 +155,11 @@ class ZmpTick:
         complete tick is controlled, the older waiting ones are skipped (`ticks`) and
         their inputs dropped. [] when no tick is complete yet.
         """
-        for topic, msg, received_ns in inputs:
-            stamp = cv.time_to_ns(msg.header.stamp)
-            if self.ticks.admit(stamp):
-                slot = self.pending.setdefault(stamp, {"t0": int(received_ns)})
-                slot["t0"] = min(slot["t0"], int(received_ns))
-                slot[topic] = msg
-        complete = [s for s, slot in self.pending.items() if len(slot) == len(self.inputs) + 1]
-        if not complete:
+        batch = ((t, cv.time_to_ns(m.header.stamp), m, r) for t, m, r in inputs)
+        newest = self.ticks.take_newest(self.pending, batch, len(self.inputs))
+        if newest is None:
             return []
-        stamp = max(complete)
-        slot = self.pending.pop(stamp)
-        self.ticks.answer(stamp)
-        for s in [s for s in self.pending if s < stamp]:
-            del self.pending[s]
+        stamp, slot = newest
         if self.holding:  # a late tick of a silent robot: the node's hold stands
             return []
         self.completed_t0_ns = slot["t0"]

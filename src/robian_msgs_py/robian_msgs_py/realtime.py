@@ -513,6 +513,34 @@ class NewestTicks:
         self.skipped += sum(1 for s in older if s != stamp_ns)
         self.answered_ns = stamp_ns
 
+    def take_newest(
+        self,
+        pending: dict[int, dict[str, object]],
+        inputs: Iterable[tuple[str, int, object, int]],
+        n_inputs: int,
+    ) -> tuple[int, dict[str, object]] | None:
+        """Join a batch into pending's per-tick slots and answer the newest complete tick.
+
+        inputs: (topic, stamp [ns], message, received [ns]) each; an admitted one goes
+        into pending[stamp] (topic -> message, "t0": the earliest reception [ns]). A slot
+        with all n_inputs topics is complete: the newest complete one is popped, answered,
+        and the older slots are dropped. Returns (stamp, slot), None when none is complete.
+        """
+        for topic, stamp, msg, received_ns in inputs:
+            if self.admit(stamp):
+                slot = pending.setdefault(stamp, {"t0": int(received_ns)})
+                slot["t0"] = min(slot["t0"], int(received_ns))
+                slot[topic] = msg
+        complete = [s for s, slot in pending.items() if len(slot) == n_inputs + 1]
+        if not complete:
+            return None
+        stamp = max(complete)
+        slot = pending.pop(stamp)
+        self.answer(stamp)
+        for s in [s for s in pending if s < stamp]:
+            del pending[s]
+        return stamp, slot
+
     def values(self) -> dict[str, str]:
         """Diagnostic key/values over the run: skipped_ticks, stale_inputs."""
         return {"skipped_ticks": str(self.skipped), "stale_inputs": str(self.stale_inputs)}
